@@ -1,0 +1,57 @@
+# SPDX-License-Identifier: Apache-2.0
+# edgetrack: camera frames in, 6-DoF poses of patterned targets out over LCM.
+cmake_minimum_required(VERSION 3.25)
+project(edgetrack VERSION 0.1.0 DESCRIPTION "Embedded edge tracker for model-mediated teleoperation"
+        LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(EDGETRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(EDGETRACK_BUILD_TESTS "Build the test suite" ON)
+option(EDGETRACK_BUILD_BENCHMARKS "Build the benchmarks (bench/)" ON)
+
+add_compile_options(-Wall -Wextra -Wshadow -Werror)
+if(EDGETRACK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(toml11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+pkg_check_modules(GLES REQUIRED IMPORTED_TARGET glesv2)
+
+# Debian's LCM ships neither a CMake config nor a pkg-config file usable without glib's headers,
+# so find its pieces directly.
+find_library(LCM_LIBRARY lcm REQUIRED)
+find_path(LCM_INCLUDE_DIR lcm/lcm-cpp.hpp REQUIRED)
+find_program(LCM_GEN lcm-gen REQUIRED)
+add_library(lcm::lcm UNKNOWN IMPORTED)
+set_target_properties(lcm::lcm PROPERTIES IMPORTED_LOCATION "${LCM_LIBRARY}"
+                                          INTERFACE_INCLUDE_DIRECTORIES "${LCM_INCLUDE_DIR}")
+
+foreach(module common capture sim_source tracker transport apps)
+  add_subdirectory(${module})
+endforeach()
+
+if(EDGETRACK_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+if(EDGETRACK_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()

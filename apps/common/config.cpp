@@ -1,0 +1,314 @@
+// SPDX-License-Identifier: Apache-2.0
+// The daemon's configuration file: its schema, its defaults and its validation.
+#include "apps/common/config.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <utility>
+
+#include <fmt/format.h>
+#include <toml.hpp>
+
+#include "tracker/board.h"
+
+namespace edgetrack {
+namespace {
+
+// Raised inside the parser only; loadConfig turns it into a message. Parsing runs once, before the
+// frame loop, so exceptions here cost nothing at run time and keep every check one line long.
+struct ConfigError {
+  std::string message;
+};
+
+std::string where(const toml::value& v, const std::string& fallbackFile) {
+  const auto loc = v.location();
+  const std::string& file =
+      loc.file_name().empty() || loc.file_name() == "unknown file" ? fallbackFile : loc.file_name();
+  if (loc.line() == 0) return file;
+  return fmt::format("{}:{}", file, loc.line());
+}
+
+// Reads one TOML table, remembering which keys were asked for so that the rest can be refused.
+class TableReader {
+ public:
+  TableReader(const toml::value& table, std::string prefix, std::string file)
+      : table_(table), prefix_(std::move(prefix)), file_(std::move(file)) {
+    if (!table_.is_table()) fail(table_, "", "must be a table");
+  }
+
+  [[noreturn]] void fail(const toml::value& at, const std::string& key,
+                         const std::string& why) const {
+    const std::string name = key.empty() ? prefix_ : (prefix_.empty() ? key : prefix_ + "." + key);
+    throw ConfigError{fmt::format("{}: {}: {}", where(at, file_), name, why)};
+  }
+
+  const toml::value* find(const std::string& key) {
+    known_.insert(key);
+    const auto& t = table_.as_table();
+    const auto it = t.find(key);
+    return it == t.end() ? nullptr : &it->second;
+  }
+
+  void getString(const std::string& key, std::string& out,
+                 std::initializer_list<const char*> allowed = {}) {
+    const toml::value* v = find(key);
+    if (v == nullptr) return;
+    if (!v->is_string()) fail(*v, key, "must be a string");
+    std::string s = v->as_string();
+    if (allowed.size() > 0) {
+      bool ok = false;
+      std::string list;
+      for (const char* a : allowed) {
+        ok = ok || s == a;
+        list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", a);
+      }
+      if (!ok) fail(*v, key, fmt::format("must be one of {}, got \"{}\"", list, s));
+    }
+    out = std::move(s);
+  }
+
+  void getBool(const std::string& key, bool& out) {
+    const toml::value* v = find(key);
+    if (v == nullptr) return;
+    if (!v->is_boolean()) fail(*v, key, "must be true or false");
+    out = v->as_boolean();
+  }
+
+  // A number that must be finite and lie in [lo, hi]; open bounds are excluded.
+  void getDouble(const std::string& key, double& out, double lo, double hi, bool loOpen = false) {
+    const toml::value* v = find(key);
+    if (v == nullptr) return;
+    double d = 0;
+    if (v->is_floating()) {
+      d = v->as_floating();
+    } else if (v->is_integer()) {
+      d = static_cast<double>(v->as_integer());
+    } else {
+      fail(*v, key, "must be a number");
+    }
+    if (!std::isfinite(d)) fail(*v, key, fmt::format("must be a finite number, got {}", d));
+    if (d < lo || d > hi || (loOpen && d == lo)) {
+      fail(*v, key, fmt::format("must be {} {} and <= {}, got {}", loOpen ? ">" : ">=", lo, hi, d));
+    }
+    out = d;
+  }
+
+  template <typename Int>
+  void getInt(const std::string& key, Int& out, int64_t lo, int64_t hi) {
+    const toml::value* v = find(key);
+    if (v == nullptr) return;
+    if (!v->is_integer()) fail(*v, key, "must be an integer");
+    const int64_t i = v->as_integer();
+    if (i < lo || i > hi) fail(*v, key, fmt::format("must be in {}..{}, got {}", lo, hi, i));
+    out = static_cast<Int>(i);
+  }
+
+  // Refuses every key nobody asked for: a misspelt key must not silently fall back to a default.
+  void finish() const {
+    for (const auto& [key, value] : table_.as_table()) {
+      if (known_.count(key) == 0) {
+        std::string list;
+        for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
+        fail(value, key, fmt::format("unknown key (known here: {})", list));
+      }
+    }
+  }
+
+ private:
+  const toml::value& table_;
+  std::string prefix_;
+  std::string file_;
+  std::set<std::string> known_;
+};
+
+void readSim(TableReader& r, SimSourceConfig& s) {
+  r.getInt("width", s.width, 16, 16384);
+  r.getInt("height", s.height, 16, 16384);
+  r.getDouble("vertical_fov_deg", s.verticalFovDeg, 1.0, 170.0);
+  r.getDouble("fps", s.fps, 0.0, 100000.0, true);
+  r.getBool("realtime", s.realtime);
+  r.getString("motion", s.motion, {"scripted", "static"});
+  r.getDouble("distance_m", s.distanceM, 0.0, 100.0, true);
+  r.getDouble("depth_amplitude_m", s.depthAmplitudeM, 0.0, 100.0);
+  r.getDouble("lateral_amplitude_m", s.lateralAmplitudeM, 0.0, 10.0);
+  r.getDouble("max_tilt_deg", s.maxTiltDeg, 0.0, 89.0);
+  r.getDouble("max_roll_deg", s.maxRollDeg, 0.0, 180.0);
+  r.getDouble("period_s", s.periodS, 0.0, 1e6, true);
+  r.getDouble("roll_deg", s.rollDeg, -180.0, 180.0);
+  r.getDouble("pitch_deg", s.pitchDeg, -89.0, 89.0);
+  r.getDouble("yaw_deg", s.yawDeg, -89.0, 89.0);
+  r.getDouble("offset_x_m", s.offsetXM, -100.0, 100.0);
+  r.getDouble("offset_y_m", s.offsetYM, -100.0, 100.0);
+  r.getInt("frames", s.frames, 0, INT64_MAX);
+  r.getString("background", s.background, {"sky", "flat"});
+  r.finish();
+}
+
+TargetConfig readTarget(TableReader& r, const toml::value& at) {
+  TargetConfig t;
+  const toml::value* id = r.find("id");
+  if (id == nullptr) r.fail(at, "id", "is required");
+  r.getInt("id", t.id, 0, 65535);
+  r.getString("kind", t.kind, {"checkerboard"});
+  if (const toml::value* ic = r.find("inner_corners")) {
+    if (!ic->is_array() || ic->as_array().size() != 2 || !ic->as_array()[0].is_integer() ||
+        !ic->as_array()[1].is_integer()) {
+      r.fail(*ic, "inner_corners", "must be two integers, [columns, rows], e.g. [9, 6]");
+    }
+    t.innerCornersX = static_cast<int>(ic->as_array()[0].as_integer());
+    t.innerCornersY = static_cast<int>(ic->as_array()[1].as_integer());
+  }
+  r.getDouble("square_size_m", t.squareSizeM, 0.0, 10.0, true);
+  r.getDouble("margin_m", t.marginM, 0.0, 10.0);
+  r.finish();
+  // The board's x axis runs along its longer side whichever way round the user wrote it.
+  if (t.innerCornersY > t.innerCornersX) std::swap(t.innerCornersX, t.innerCornersY);
+  BoardSpec spec{t.innerCornersX, t.innerCornersY, t.squareSizeM};
+  if (const std::string e = spec.validate(); !e.empty()) {
+    r.fail(r.find("inner_corners") ? *r.find("inner_corners") : at, "inner_corners", e);
+  }
+  return t;
+}
+
+DaemonConfig readConfig(const toml::value& root, const std::string& file) {
+  DaemonConfig c;
+  c.path = file;
+  TableReader top(root, "", file);
+
+  if (const toml::value* d = top.find("daemon")) {
+    TableReader r(*d, "daemon", file);
+    r.getInt("camera_id", c.cameraId, 0, 65535);
+    r.getDouble("status_period_s", c.statusPeriodS, 0.01, 3600.0);
+    r.getDouble("max_reprojection_px", c.maxReprojectionPx, 0.0, 100.0, true);
+    r.getString("log_level", c.logLevel, {"trace", "debug", "info", "warn", "error"});
+    r.finish();
+  }
+  if (const toml::value* cam = top.find("camera")) {
+    TableReader r(*cam, "camera", file);
+    r.getString("calibration", c.calibrationPath);
+    r.finish();
+    if (!c.calibrationPath.empty() && std::filesystem::path(c.calibrationPath).is_relative()) {
+      // Relative to the config file, so a config and its calibration travel together.
+      c.calibrationPath = (std::filesystem::path(file).parent_path() / c.calibrationPath)
+                              .lexically_normal()
+                              .string();
+    }
+  }
+  const toml::value* src = top.find("source");
+  if (src == nullptr)
+    top.fail(root, "source", "is required (a [source] table with kind = \"sim\")");
+  {
+    TableReader r(*src, "source", file);
+    std::string kind = "sim";
+    const toml::value* k = r.find("kind");
+    if (k == nullptr) r.fail(*src, "kind", "is required");
+    r.getString("kind", kind, {"sim"});
+    c.source = SourceKind::kSim;
+    if (const toml::value* sim = r.find("sim")) {
+      TableReader s(*sim, "source.sim", file);
+      readSim(s, c.sim);
+    }
+    r.finish();
+  }
+  const toml::value* targets = top.find("target");
+  if (targets == nullptr || !targets->is_array() || targets->as_array().empty()) {
+    top.fail(targets ? *targets : root, "target", "at least one [[target]] table is required");
+  }
+  const auto& arr = targets->as_array();
+  if (arr.size() > 16)
+    top.fail(*targets, "target", fmt::format("at most 16 targets, got {}", arr.size()));
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    TableReader r(arr[i], fmt::format("target[{}]", i), file);
+    TargetConfig t = readTarget(r, arr[i]);
+    for (const TargetConfig& other : c.targets) {
+      if (other.id == t.id) r.fail(arr[i], "id", fmt::format("duplicate target id {}", t.id));
+    }
+    c.targets.push_back(t);
+  }
+  if (const toml::value* l = top.find("lcm")) {
+    TableReader r(*l, "lcm", file);
+    r.getString("url", c.lcm.url);
+    r.getString("pose_channel", c.lcm.poseChannel);
+    r.getString("status_channel", c.lcm.statusChannel);
+    r.getString("truth_channel", c.lcm.truthChannel);
+    for (const char* key : {"pose_channel", "status_channel", "truth_channel"}) {
+      if (const toml::value* v = r.find(key); v && v->as_string().str.empty())
+        r.fail(*v, key, "must not be empty");
+    }
+    r.finish();
+  }
+  top.finish();
+  return c;
+}
+
+}  // namespace
+
+std::optional<DaemonConfig> parseConfig(const std::string& text, const std::string& name,
+                                        std::string* error) {
+  try {
+    std::istringstream in(text);
+    const toml::value root = toml::parse(in, name);
+    return readConfig(root, name);
+  } catch (const ConfigError& e) {
+    if (error) *error = e.message;
+  } catch (const toml::syntax_error& e) {
+    if (error) *error = fmt::format("{}: not valid TOML:\n{}", name, e.what());
+  } catch (const std::exception& e) {
+    if (error) *error = fmt::format("{}: {}", name, e.what());
+  }
+  return std::nullopt;
+}
+
+std::optional<DaemonConfig> loadConfig(const std::string& path, std::string* error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    if (error) *error = fmt::format("{}: cannot open: {}", path, std::strerror(errno));
+    return std::nullopt;
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parseConfig(text.str(), path, error);
+}
+
+std::string formatConfig(const DaemonConfig& c) {
+  std::string out;
+  out += fmt::format("# effective configuration of {}\n", c.path);
+  out += fmt::format(
+      "[daemon]\ncamera_id = {}\nstatus_period_s = {}\nmax_reprojection_px = {}\n"
+      "log_level = \"{}\"\n\n",
+      c.cameraId, c.statusPeriodS, c.maxReprojectionPx, c.logLevel);
+  if (!c.calibrationPath.empty()) {
+    out += fmt::format("[camera]\ncalibration = \"{}\"\n\n", c.calibrationPath);
+  } else {
+    out += "[camera]\n# calibration: none, the synthetic camera's exact intrinsics are used\n\n";
+  }
+  const SimSourceConfig& s = c.sim;
+  out += "[source]\nkind = \"sim\"\n\n[source.sim]\n";
+  out += fmt::format(
+      "width = {}\nheight = {}\nvertical_fov_deg = {}\nfps = {}\nrealtime = {}\nmotion = \"{}\"\n"
+      "distance_m = {}\ndepth_amplitude_m = {}\nlateral_amplitude_m = {}\nmax_tilt_deg = "
+      "{}\nmax_roll_deg = {}\n"
+      "period_s = {}\nroll_deg = {}\npitch_deg = {}\nyaw_deg = {}\noffset_x_m = {}\n"
+      "offset_y_m = {}\nframes = {}\nbackground = \"{}\"\n\n",
+      s.width, s.height, s.verticalFovDeg, s.fps, s.realtime, s.motion, s.distanceM,
+      s.depthAmplitudeM, s.lateralAmplitudeM, s.maxTiltDeg, s.maxRollDeg, s.periodS, s.rollDeg,
+      s.pitchDeg, s.yawDeg, s.offsetXM, s.offsetYM, s.frames, s.background);
+  for (const TargetConfig& t : c.targets) {
+    out += fmt::format(
+        "[[target]]\nid = {}\nkind = \"{}\"\ninner_corners = [{}, {}]\nsquare_size_m = {}\n"
+        "margin_m = {}\n\n",
+        t.id, t.kind, t.innerCornersX, t.innerCornersY, t.squareSizeM, t.marginM);
+  }
+  out += fmt::format(
+      "[lcm]\nurl = \"{}\"\npose_channel = \"{}\"\nstatus_channel = \"{}\"\ntruth_channel = "
+      "\"{}\"\n",
+      c.lcm.url, c.lcm.poseChannel, c.lcm.statusChannel, c.lcm.truthChannel);
+  return out;
+}
+
+}  // namespace edgetrack

@@ -1,0 +1,74 @@
+// SPDX-License-Identifier: Apache-2.0
+// The daemon's configuration file: its schema, its defaults and its validation.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace edgetrack {
+
+enum class SourceKind { kSim };
+
+struct SimSourceConfig {
+  int width = 1920;
+  int height = 1080;
+  double verticalFovDeg = 60.0;  ///< the prototype's (Unity's default) camera
+  double fps = 30.0;
+  bool realtime = true;             ///< pace frames to fps; false renders as fast as it can
+  std::string motion = "scripted";  ///< "scripted" (the demo path) or "static"
+  double distanceM = 0.3;           ///< depth of the board's centre (scripted: the mean)
+  double depthAmplitudeM = 0.04;    ///< scripted: excursion towards and away from the camera
+  double lateralAmplitudeM = 0.05;  ///< scripted: sideways excursion (0.6 of it vertically)
+  double maxTiltDeg = 25.0;         ///< scripted: pitch and yaw amplitude
+  double maxRollDeg = 20.0;         ///< scripted: roll amplitude
+  double periodS = 10.0;            ///< scripted: one loop of the path
+  double rollDeg = 0, pitchDeg = 0, yawDeg = 0;  ///< static: orientation
+  double offsetXM = 0, offsetYM = 0;             ///< static: board centre off the optical axis
+  uint64_t frames = 0;                           ///< stop after this many frames; 0 = never
+  std::string background = "sky";                ///< "sky" or "flat"
+};
+
+struct TargetConfig {
+  uint16_t id = 0;
+  std::string kind = "checkerboard";
+  int innerCornersX = 9;
+  int innerCornersY = 6;
+  double squareSizeM = 0.005;
+  double marginM = 0.005;  ///< white border around the squares (rendering only)
+};
+
+struct LcmConfig {
+  std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string poseChannel = "EDGETRACK_POSE";
+  std::string statusChannel = "EDGETRACK_STATUS";
+  std::string truthChannel = "EDGETRACK_TRUTH";  ///< ground truth, synthetic sources only
+};
+
+struct DaemonConfig {
+  std::string path;  ///< the file it was read from
+  uint16_t cameraId = 0;
+  std::string calibrationPath;  ///< camera YAML; empty: the synthetic camera's exact intrinsics
+  SourceKind source = SourceKind::kSim;
+  SimSourceConfig sim;
+  std::vector<TargetConfig> targets;
+  LcmConfig lcm;
+  double statusPeriodS = 1.0;
+  double maxReprojectionPx = 1.0;  ///< poses with a larger RMS reprojection error are not published
+  std::string logLevel = "info";
+};
+
+/// Reads and validates a configuration file. On failure returns nullopt and sets *error to a
+/// message naming the file, the line, the key and why ("edgetrackd.toml:12:
+/// target[0].square_size_m: must be > 0, got 0"). Unknown keys are errors: a typo must not silently
+/// become a default.
+std::optional<DaemonConfig> loadConfig(const std::string& path, std::string* error);
+/// The same from text, for tests; `name` stands in for the file name in messages.
+std::optional<DaemonConfig> parseConfig(const std::string& text, const std::string& name,
+                                        std::string* error);
+
+/// The effective configuration, every default filled in, as TOML that loadConfig accepts.
+std::string formatConfig(const DaemonConfig& config);
+
+}  // namespace edgetrack

@@ -1,0 +1,158 @@
+// SPDX-License-Identifier: Apache-2.0
+// The daemon's frame loop: source -> tracker -> publisher, with the status it reports.
+#include "apps/common/pipeline.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+
+#include "common/clock.h"
+
+namespace edgetrack {
+namespace {
+
+// The last line of defence before the wire: whatever the tracker says, a pose that is not finite,
+// not in front of the camera or not a rotation is never published as good.
+bool publishable(const TargetObservation& obs, double maxReprojectionPx) {
+  if (!obs.found) return false;
+  const Eigen::Vector3d& p = obs.pose.positionM;
+  const Eigen::Quaterniond& q = obs.pose.orientation;
+  if (!p.allFinite() || !q.coeffs().allFinite()) return false;
+  if (p.z() <= 0) return false;
+  if (std::abs(q.norm() - 1.0) > 1e-6) return false;
+  if (!std::isfinite(obs.reprojectionErrorPx) || obs.reprojectionErrorPx > maxReprojectionPx) {
+    return false;
+  }
+  return true;
+}
+
+void copyPose(const Pose& pose, double position[3], double wxyz[4]) {
+  for (int i = 0; i < 3; ++i) position[i] = pose.positionM[i];
+  const Eigen::Quaterniond q = pose.orientation.normalized();
+  // One hemisphere on the wire (w >= 0), so consumers that difference quaternions see no sign
+  // flips.
+  const double s = q.w() < 0 ? -1.0 : 1.0;
+  wxyz[0] = s * q.w();
+  wxyz[1] = s * q.x();
+  wxyz[2] = s * q.y();
+  wxyz[3] = s * q.z();
+}
+
+}  // namespace
+
+Pipeline::Pipeline(FrameSource& source, Tracker& tracker, Publisher& publisher,
+                   const PipelineOptions& options)
+    : source_(source), tracker_(tracker), publisher_(publisher), options_(options) {
+  pose_.camera_id = options_.cameraId;
+  truth_.camera_id = options_.cameraId;
+  status_.camera_id = options_.cameraId;
+  intervalStartUtime_ = monotonicUtime();
+}
+
+int Pipeline::step(int timeoutMs) {
+  FrameView view;
+  const int rc = source_.dequeue(view, timeoutMs);
+  if (rc < 0) return rc;
+  FrameLease lease(source_, view);
+
+  if (haveSequence_ && view.sequence > lastSequence_ + 1) {
+    framesDroppedBySequence_ += view.sequence - lastSequence_ - 1;
+  }
+  lastSequence_ = view.sequence;
+  haveSequence_ = true;
+  ++framesProcessed_;
+  ++intervalFrames_;
+
+  const int trackRc = tracker_.process(view, result_);
+  if (trackRc == -EINVAL) {
+    state_ = lcmt_status::STATE_CALIBRATION_MISMATCH;
+  } else if (state_ == lcmt_status::STATE_STARTING ||
+             state_ == lcmt_status::STATE_CALIBRATION_MISMATCH) {
+    state_ = lcmt_status::STATE_RUNNING;
+  }
+  // Ground truth first: a monitor that sees a pose has already seen the truth of its frame.
+  if (view.truth != nullptr) publishTruth(view);
+  if (trackRc == 0) publishObservations(view);
+  return 0;
+}
+
+void Pipeline::publishTruth(const FrameView& frame) {
+  truth_.sequence = static_cast<int64_t>(frame.sequence);
+  truth_.exposure_utime = frame.exposureUtime;
+  for (uint32_t i = 0; i < frame.truth->count; ++i) {
+    const TruthPose& t = frame.truth->targets[i];
+    truth_.target_id = t.targetId;
+    copyPose(t.pose, truth_.position_m, truth_.orientation_wxyz);
+    publisher_.publishTruth(truth_);
+  }
+}
+
+void Pipeline::publishObservations(const FrameView& frame) {
+  targetCount_ = result_.count;
+  for (uint32_t i = 0; i < result_.count; ++i) {
+    const TargetObservation& obs = result_.targets[i];
+    targetIds_[i] = obs.targetId;
+    if (!publishable(obs, options_.maxReprojectionPx)) continue;
+    ++intervalFound_[i];
+    pose_.sequence = static_cast<int64_t>(frame.sequence);
+    pose_.exposure_utime = frame.exposureUtime;
+    pose_.available_utime = frame.availableUtime;
+    pose_.target_id = obs.targetId;
+    pose_.target_kind = static_cast<int8_t>(obs.kind);
+    copyPose(obs.pose, pose_.position_m, pose_.orientation_wxyz);
+    pose_.covariance_valid = obs.covarianceValid;
+    for (int k = 0; k < 36; ++k)
+      pose_.covariance[k] = obs.covarianceValid ? obs.covariance[k] : 0.0;
+    pose_.reprojection_error_px = obs.reprojectionErrorPx;
+    pose_.corner_count = obs.cornerCount;
+    pose_.flags = static_cast<int32_t>(obs.flags | obsflags::kFound);
+    pose_.processing_us = obs.processingUs;
+    pose_.publish_utime = monotonicUtime();
+    pose_.publish_wall_utime = wallUtime();
+    if (publisher_.publishPose(pose_) == 0) {
+      ++posesPublished_;
+      ++intervalPoses_;
+      latency_.record(pose_.publish_utime - frame.availableUtime);
+    }
+  }
+}
+
+void Pipeline::publishStatusIfDue(int64_t nowUtime, bool force) {
+  const int64_t interval = nowUtime - intervalStartUtime_;
+  if (!force && interval < options_.statusPeriodUs) return;
+  const SourceCounters c = source_.counters();
+  status_.utime = nowUtime;
+  status_.wall_utime = wallUtime();
+  status_.state = state_;
+  status_.interval_us = interval;
+  status_.frames_received = static_cast<int64_t>(c.delivered);
+  // A source that counts its own drops sees the same gaps the sequence numbers show; the larger
+  // of the two covers sources that do not count.
+  status_.frames_dropped = static_cast<int64_t>(std::max(c.dropped, framesDroppedBySequence_));
+  status_.frames_errored = static_cast<int64_t>(c.errored);
+  status_.poses_published = static_cast<int64_t>(posesPublished_);
+  const double seconds = interval > 0 ? interval * 1e-6 : 1.0;
+  status_.frame_rate_hz = intervalFrames_ / seconds;
+  status_.pose_rate_hz = intervalPoses_ / seconds;
+  status_.latency_count = static_cast<int32_t>(latency_.count());
+  const bool haveLatency = latency_.count() > 0;
+  status_.latency_p50_us = haveLatency ? latency_.percentile(50.0) : 0;
+  status_.latency_p99_us = haveLatency ? latency_.percentile(99.0) : 0;
+  status_.latency_max_us = haveLatency ? latency_.max() : 0;
+  status_.num_targets = static_cast<int32_t>(targetCount_);
+  for (uint32_t i = 0; i < kMaxTargets; ++i) {
+    const bool used = i < targetCount_;
+    status_.target_id[i] = used ? targetIds_[i] : 0;
+    status_.target_found_rate[i] = used && intervalFrames_ > 0
+                                       ? static_cast<double>(intervalFound_[i]) / intervalFrames_
+                                       : 0.0;
+    intervalFound_[i] = 0;
+  }
+  publisher_.publishStatus(status_);
+  latency_.reset();
+  intervalFrames_ = 0;
+  intervalPoses_ = 0;
+  intervalStartUtime_ = nowUtime;
+}
+
+}  // namespace edgetrack

@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: Apache-2.0
+// The daemon's frame loop: source -> tracker -> publisher, with the status it reports.
+#pragma once
+
+#include <cstdint>
+
+#include "capture/frame_source.h"
+#include "tracker/observation.h"
+#include "tracker/tracker.h"
+#include "transport/latency_stats.h"
+#include "transport/publisher.h"
+
+#include "edgetrack/lcmt_pose.hpp"
+#include "edgetrack/lcmt_status.hpp"
+#include "edgetrack/lcmt_truth.hpp"
+
+namespace edgetrack {
+
+struct PipelineOptions {
+  uint16_t cameraId = 0;
+  int64_t statusPeriodUs = 1000000;
+  double maxReprojectionPx = 1.0;  ///< poses above this RMS are withheld, not published
+};
+
+/// One camera's pipeline. Everything it needs per frame (messages, the track result, latency
+/// histogram) is allocated in the constructor; step() itself does not allocate, apart from what the
+/// tracker's full search does (see docs/DESIGN.md).
+///
+/// Single-threaded by design: the frame loop calls step() and publishStatusIfDue() in turn. The
+/// source, tracker and publisher are borrowed and must outlive the pipeline.
+class Pipeline {
+ public:
+  Pipeline(FrameSource& source, Tracker& tracker, Publisher& publisher,
+           const PipelineOptions& options);
+
+  /// Takes the next frame (waiting at most timeoutMs), tracks it, publishes ground truth (if the
+  /// source has it) and every pose found, and hands the frame back to the source.
+  /// Returns 0, -EAGAIN when no frame came, or the source's error (-EPIPE: the stream ended).
+  int step(int timeoutMs);
+
+  /// Publishes the status message when a period has passed since the last one (or `force`).
+  void publishStatusIfDue(int64_t nowUtime, bool force = false);
+
+  /// The state reported on the status channel (lcmt_status::STATE_*).
+  void setState(int8_t state) { state_ = state; }
+  int8_t state() const { return state_; }
+
+  uint64_t posesPublished() const { return posesPublished_; }
+  uint64_t framesProcessed() const { return framesProcessed_; }
+  const TrackResult& lastResult() const { return result_; }
+
+ private:
+  void publishTruth(const FrameView& frame);
+  void publishObservations(const FrameView& frame);
+
+  FrameSource& source_;
+  Tracker& tracker_;
+  Publisher& publisher_;
+  PipelineOptions options_;
+
+  TrackResult result_;
+  lcmt_pose pose_{};
+  lcmt_truth truth_{};
+  lcmt_status status_{};
+  LatencyStats latency_;
+
+  int8_t state_ = lcmt_status::STATE_STARTING;
+  uint64_t framesProcessed_ = 0;
+  uint64_t posesPublished_ = 0;
+  uint64_t framesDroppedBySequence_ = 0;
+  uint64_t lastSequence_ = 0;
+  bool haveSequence_ = false;
+  // Counts over the current status interval.
+  int64_t intervalStartUtime_ = 0;
+  uint64_t intervalFrames_ = 0;
+  uint64_t intervalPoses_ = 0;
+  uint32_t intervalFound_[kMaxTargets] = {};
+  uint16_t targetIds_[kMaxTargets] = {};
+  uint32_t targetCount_ = 0;
+};
+
+}  // namespace edgetrack

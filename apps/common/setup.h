@@ -1,0 +1,30 @@
+// SPDX-License-Identifier: Apache-2.0
+// Builds a configured pipeline's parts: the frame source and the tracker with its targets.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "apps/common/config.h"
+#include "capture/frame_source.h"
+#include "common/camera_model.h"
+#include "tracker/tracker.h"
+
+namespace edgetrack {
+
+struct PipelineParts {
+  CameraModel
+      camera;  ///< what the tracker uses: the calibration file's, or the renderer's exact one
+  std::unique_ptr<FrameSource> source;
+  std::unique_ptr<Tracker> tracker;
+};
+
+/// Everything a configuration names that can be checked before streaming (the calibration file,
+/// the targets) is checked here; errors name the file and field. The source is created, not
+/// started.
+std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, std::string* error);
+
+/// The synthetic camera's intrinsics as configured.
+CameraModel simCamera(const SimSourceConfig& sim);
+
+}  // namespace edgetrack

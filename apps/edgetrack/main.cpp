@@ -1,0 +1,29 @@
+// SPDX-License-Identifier: Apache-2.0
+// edgetrack: the command-line tool (monitor, pose, render).
+#include <map>
+#include <string>
+
+#include "apps/common/exit_codes.h"
+#include "apps/common/heap.h"
+#include "apps/edgetrack/commands.h"
+
+int main(int argc, char** argv) {
+  using namespace edgetrack;
+  configureHeapForFrames();
+  CLI::App app{"edgetrack: tools for the edgetrack pose daemon"};
+  app.set_version_flag("--version", std::string("edgetrack ") + EDGETRACK_VERSION);
+  app.require_subcommand(1);
+  std::map<CLI::App*, CommandRunner> runners;
+  const auto add = [&](CommandRunner (*adder)(CLI::App&)) {
+    CommandRunner r = adder(app);
+    runners[app.get_subcommands({}).back()] = std::move(r);
+  };
+  add(addMonitorCommand);
+  add(addPoseCommand);
+  add(addRenderCommand);
+  CLI11_PARSE(app, argc, argv);
+  for (auto& [sub, run] : runners) {
+    if (sub->parsed()) return run();
+  }
+  return kExitUsage;
+}

@@ -1,0 +1,345 @@
+// SPDX-License-Identifier: Apache-2.0
+// edgetrack monitor: subscribes to the daemon's channels and prints poses, rate, latency and error.
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "apps/common/exit_codes.h"
+#include "apps/edgetrack/commands.h"
+#include "common/clock.h"
+#include "common/pose.h"
+#include "edgetrack/lcmt_pose.hpp"
+#include "edgetrack/lcmt_status.hpp"
+#include "edgetrack/lcmt_truth.hpp"
+#include "transport/decode.h"
+#include "transport/lcm_bus.h"
+
+namespace edgetrack {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+struct MonitorOptions {
+  std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string poseChannel = "EDGETRACK_POSE";
+  std::string statusChannel = "EDGETRACK_STATUS";
+  std::string truthChannel = "EDGETRACK_TRUTH";
+  long count = 0;       // stop after this many poses; 0 = run until interrupted
+  double timeoutS = 0;  // give up after this long; 0 = never
+  bool json = false;
+  bool quiet = false;           // summary only
+  double checkPositionMm = -1;  // fail if any matched pose's position error exceeds this
+  double checkAngleDeg = -1;    // fail if any matched pose's angle error exceeds this
+  long minPoses = 0;            // fail if fewer poses arrived
+};
+
+std::atomic<bool> gStop{false};
+void onSignal(int) { gStop = true; }
+
+const char* stateName(int8_t s) {
+  switch (s) {
+    case lcmt_status::STATE_STARTING:
+      return "STARTING";
+    case lcmt_status::STATE_RUNNING:
+      return "RUNNING";
+    case lcmt_status::STATE_WAITING_FOR_CAMERA:
+      return "WAITING_FOR_CAMERA";
+    case lcmt_status::STATE_CAMERA_LOST:
+      return "CAMERA_LOST";
+    case lcmt_status::STATE_CALIBRATION_MISMATCH:
+      return "CALIBRATION_MISMATCH";
+    case lcmt_status::STATE_STOPPING:
+      return "STOPPING";
+    case lcmt_status::STATE_ERROR:
+      return "ERROR";
+  }
+  return "INVALID";
+}
+
+Pose poseOf(const double p[3], const double q[4]) {
+  Pose out;
+  out.positionM = Eigen::Vector3d(p[0], p[1], p[2]);
+  out.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
+  return out;
+}
+
+void printJson(const nlohmann::json& line) {
+  std::fputs(line.dump().c_str(), stdout);
+  std::fputc('\n', stdout);
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t rank = static_cast<std::size_t>(std::ceil(p / 100.0 * v.size()));
+  return v[std::clamp<std::size_t>(rank, 1, v.size()) - 1];
+}
+
+class Monitor {
+ public:
+  explicit Monitor(const MonitorOptions& options) : o_(options) {}
+
+  int run() {
+    std::string error;
+    auto bus = LcmBus::create(o_.url, &error);
+    if (!bus) {
+      std::fprintf(stderr, "edgetrack monitor: LCM: %s\n", error.c_str());
+      return kExitRuntime;
+    }
+    const auto sub = [&](const std::string& ch, auto member) {
+      return bus->subscribeRaw(ch, [this, member](const char*, const uint8_t* d, std::size_t n,
+                                                  int64_t) { (this->*member)(d, n); });
+    };
+    if (sub(o_.poseChannel, &Monitor::onPose) < 0 ||
+        sub(o_.statusChannel, &Monitor::onStatus) < 0 ||
+        sub(o_.truthChannel, &Monitor::onTruth) < 0) {
+      std::fprintf(stderr, "edgetrack monitor: cannot subscribe\n");
+      return kExitRuntime;
+    }
+    if (!o_.json && !o_.quiet) {
+      std::printf("listening on %s: %s %s %s\n", o_.url.c_str(), o_.poseChannel.c_str(),
+                  o_.statusChannel.c_str(), o_.truthChannel.c_str());
+      std::fflush(stdout);
+    }
+    signal(SIGINT, onSignal);
+    signal(SIGTERM, onSignal);
+    const int64_t start = monotonicUtime();
+    while (!gStop && (o_.count <= 0 || poses_ < o_.count)) {
+      if (o_.timeoutS > 0 && monotonicUtime() - start > o_.timeoutS * 1e6) break;
+      const int rc = bus->handleTimeout(100);
+      if (rc < 0 && rc != -EINTR) {
+        std::fprintf(stderr, "edgetrack monitor: LCM receive failed\n");
+        return kExitRuntime;
+      }
+    }
+    return summarise();
+  }
+
+ private:
+  struct TruthEntry {
+    int64_t sequence = -1;
+    int32_t targetId = -1;
+    Pose pose;
+  };
+
+  void onTruth(const uint8_t* data, std::size_t size) {
+    lcmt_truth t{};
+    if (decode(data, size, &t) < 0) {
+      ++malformed_;
+      return;
+    }
+    TruthEntry& e = truths_[truthNext_++ % truths_.size()];
+    e.sequence = t.sequence;
+    e.targetId = t.target_id;
+    e.pose = poseOf(t.position_m, t.orientation_wxyz);
+  }
+
+  const TruthEntry* findTruth(int64_t sequence, int32_t targetId) const {
+    for (const TruthEntry& e : truths_) {
+      if (e.sequence == sequence && e.targetId == targetId) return &e;
+    }
+    return nullptr;
+  }
+
+  void onStatus(const uint8_t* data, std::size_t size) {
+    lcmt_status s{};
+    if (decode(data, size, &s) < 0) {
+      ++malformed_;
+      return;
+    }
+    if (o_.quiet) return;
+    if (o_.json) {
+      printJson({{"type", "status"},
+                 {"state", stateName(s.state)},
+                 {"frames_received", s.frames_received},
+                 {"frames_dropped", s.frames_dropped},
+                 {"poses_published", s.poses_published},
+                 {"frame_rate_hz", s.frame_rate_hz},
+                 {"pose_rate_hz", s.pose_rate_hz},
+                 {"latency_p50_us", s.latency_p50_us},
+                 {"latency_p99_us", s.latency_p99_us},
+                 {"latency_max_us", s.latency_max_us}});
+    } else {
+      std::string found;
+      for (int i = 0; i < std::min<int>(s.num_targets, lcmt_status::MAX_TARGETS); ++i) {
+        found += fmt::format(" {}:{:.0f}%", s.target_id[i], 100.0 * s.target_found_rate[i]);
+      }
+      std::printf(
+          "status  %-9s frames %lld (dropped %lld) %.1f Hz, poses %.1f Hz, publish latency p50 "
+          "%.2f ms p99 %.2f ms max %.2f ms, found%s\n",
+          stateName(s.state), static_cast<long long>(s.frames_received),
+          static_cast<long long>(s.frames_dropped), s.frame_rate_hz, s.pose_rate_hz,
+          s.latency_p50_us / 1e3, s.latency_p99_us / 1e3, s.latency_max_us / 1e3, found.c_str());
+    }
+    std::fflush(stdout);
+  }
+
+  void onPose(const uint8_t* data, std::size_t size) {
+    const int64_t now = monotonicUtime();
+    lcmt_pose p{};
+    if (decode(data, size, &p) < 0) {
+      ++malformed_;
+      return;
+    }
+    ++poses_;
+    if (firstUtime_ == 0) firstUtime_ = now;
+    lastUtime_ = now;
+    arrivals_[arrivalNext_++ % arrivals_.size()] = now;
+    // Both stamps are CLOCK_MONOTONIC of one host: valid when monitor and daemon share it.
+    const double latencyMs = (now - p.available_utime) / 1e3;
+    latenciesMs_.push_back(latencyMs);
+
+    const Pose measured = poseOf(p.position_m, p.orientation_wxyz);
+    const RollPitchYaw rpy = rollPitchYawFromOrientation(measured.orientation);
+    const TruthEntry* truth = findTruth(p.sequence, p.target_id);
+    double posErrMm = NAN;
+    double angErrDeg = NAN;
+    if (truth != nullptr) {
+      posErrMm = (measured.positionM - truth->pose.positionM).norm() * 1e3;
+      angErrDeg = rotationAngleBetween(measured.orientation, truth->pose.orientation) * kRadToDeg;
+      posErrorsMm_.push_back(posErrMm);
+      angErrorsDeg_.push_back(angErrDeg);
+    }
+    if (o_.quiet) return;
+    if (o_.json) {
+      nlohmann::json line = {{"type", "pose"},
+                             {"sequence", p.sequence},
+                             {"target_id", p.target_id},
+                             {"position_m", {p.position_m[0], p.position_m[1], p.position_m[2]}},
+                             {"orientation_wxyz",
+                              {p.orientation_wxyz[0], p.orientation_wxyz[1], p.orientation_wxyz[2],
+                               p.orientation_wxyz[3]}},
+                             {"reprojection_px", p.reprojection_error_px},
+                             {"corner_count", p.corner_count},
+                             {"flags", p.flags},
+                             {"latency_ms", latencyMs},
+                             {"rate_hz", rateHz()}};
+      if (truth != nullptr) {
+        line["position_error_mm"] = posErrMm;
+        line["angle_error_deg"] = angErrDeg;
+      }
+      printJson(line);
+    } else {
+      std::string err = truth != nullptr
+                            ? fmt::format("err {:7.4f} mm {:6.4f} deg", posErrMm, angErrDeg)
+                            : std::string("err (no truth)");
+      std::printf(
+          "pose    #%-6lld target %d  xyz [%8.3f %8.3f %8.3f] mm  rpy [%7.2f %6.2f %6.2f] deg  "
+          "reproj %.4f px  %s  latency %6.2f ms  %5.1f Hz\n",
+          static_cast<long long>(p.sequence), p.target_id, p.position_m[0] * 1e3,
+          p.position_m[1] * 1e3, p.position_m[2] * 1e3, rpy.rollRad * kRadToDeg,
+          rpy.pitchRad * kRadToDeg, rpy.yawRad * kRadToDeg, p.reprojection_error_px, err.c_str(),
+          latencyMs, rateHz());
+    }
+    std::fflush(stdout);
+  }
+
+  double rateHz() const {
+    const std::size_t n = std::min<std::size_t>(arrivalNext_, arrivals_.size());
+    if (n < 2) return 0;
+    const int64_t newest = arrivals_[(arrivalNext_ - 1) % arrivals_.size()];
+    const int64_t oldest = arrivals_[(arrivalNext_ - n) % arrivals_.size()];
+    return newest > oldest ? (n - 1) * 1e6 / static_cast<double>(newest - oldest) : 0;
+  }
+
+  int summarise() const {
+    const double maxPos =
+        posErrorsMm_.empty() ? 0 : *std::max_element(posErrorsMm_.begin(), posErrorsMm_.end());
+    const double maxAng =
+        angErrorsDeg_.empty() ? 0 : *std::max_element(angErrorsDeg_.begin(), angErrorsDeg_.end());
+    double rmsPos = 0;
+    for (double e : posErrorsMm_) rmsPos += e * e;
+    rmsPos = posErrorsMm_.empty() ? 0 : std::sqrt(rmsPos / posErrorsMm_.size());
+    const double seconds = lastUtime_ > firstUtime_ ? (lastUtime_ - firstUtime_) / 1e6 : 0;
+    const double rate = seconds > 0 ? (poses_ - 1) / seconds : 0;
+
+    std::vector<std::string> failures;
+    if (poses_ < o_.minPoses) failures.push_back(fmt::format("{} poses < {}", poses_, o_.minPoses));
+    const bool checking = o_.checkPositionMm >= 0 || o_.checkAngleDeg >= 0;
+    if (checking && posErrorsMm_.empty())
+      failures.push_back("no pose could be matched to ground truth");
+    if (o_.checkPositionMm >= 0 && maxPos > o_.checkPositionMm) {
+      failures.push_back(
+          fmt::format("max position error {:.4f} mm > {} mm", maxPos, o_.checkPositionMm));
+    }
+    if (o_.checkAngleDeg >= 0 && maxAng > o_.checkAngleDeg) {
+      failures.push_back(
+          fmt::format("max angle error {:.4f} deg > {} deg", maxAng, o_.checkAngleDeg));
+    }
+    if (o_.json) {
+      printJson({{"type", "summary"},
+                 {"poses", poses_},
+                 {"matched", posErrorsMm_.size()},
+                 {"rate_hz", rate},
+                 {"latency_p50_ms", percentile(latenciesMs_, 50)},
+                 {"latency_p99_ms", percentile(latenciesMs_, 99)},
+                 {"latency_max_ms", percentile(latenciesMs_, 100)},
+                 {"position_error_rms_mm", rmsPos},
+                 {"position_error_max_mm", maxPos},
+                 {"angle_error_max_deg", maxAng},
+                 {"malformed", malformed_},
+                 {"ok", failures.empty()}});
+    } else {
+      std::printf(
+          "summary %ld poses (%zu with ground truth) at %.1f Hz; latency frame->received p50 %.2f "
+          "ms p99 %.2f ms max %.2f ms; position error rms %.4f mm max %.4f mm; angle error max "
+          "%.4f deg; %ld malformed messages\n",
+          poses_, posErrorsMm_.size(), rate, percentile(latenciesMs_, 50),
+          percentile(latenciesMs_, 99), percentile(latenciesMs_, 100), rmsPos, maxPos, maxAng,
+          malformed_);
+    }
+    for (const std::string& f : failures)
+      std::fprintf(stderr, "edgetrack monitor: check failed: %s\n", f.c_str());
+    std::fflush(stdout);
+    return failures.empty() ? kExitOk : kExitRuntime;
+  }
+
+  MonitorOptions o_;
+  long poses_ = 0;
+  long malformed_ = 0;
+  int64_t firstUtime_ = 0;
+  int64_t lastUtime_ = 0;
+  std::array<TruthEntry, 256> truths_{};
+  std::size_t truthNext_ = 0;
+  std::array<int64_t, 32> arrivals_{};
+  std::size_t arrivalNext_ = 0;
+  std::vector<double> latenciesMs_;
+  std::vector<double> posErrorsMm_;
+  std::vector<double> angErrorsDeg_;
+};
+
+}  // namespace
+
+CommandRunner addMonitorCommand(CLI::App& app) {
+  auto options = std::make_shared<MonitorOptions>();
+  CLI::App* sub = app.add_subcommand("monitor",
+                                     "subscribe to edgetrackd and print poses, rate, "
+                                     "latency and the error against ground truth");
+  sub->add_option("--url", options->url, "LCM URL")->capture_default_str();
+  sub->add_option("--pose-channel", options->poseChannel)->capture_default_str();
+  sub->add_option("--status-channel", options->statusChannel)->capture_default_str();
+  sub->add_option("--truth-channel", options->truthChannel)->capture_default_str();
+  sub->add_option("-n,--count", options->count, "exit after this many poses (0: never)");
+  sub->add_option("--timeout", options->timeoutS, "exit after this many seconds (0: never)");
+  sub->add_flag("--json", options->json, "one JSON object per line");
+  sub->add_flag("-q,--quiet", options->quiet, "print the summary only");
+  sub->add_option("--check-position-mm", options->checkPositionMm,
+                  "exit non-zero if a pose's position error against ground truth exceeds this");
+  sub->add_option("--check-angle-deg", options->checkAngleDeg,
+                  "exit non-zero if a pose's orientation error against ground truth exceeds this");
+  sub->add_option("--min-poses", options->minPoses, "exit non-zero if fewer poses arrived");
+  return [options] { return Monitor(*options).run(); };
+}
+
+}  // namespace edgetrack

@@ -1,0 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
+add_library(edgetrack_common STATIC pose.cpp clock.cpp camera_model.cpp)
+target_include_directories(edgetrack_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(edgetrack_common PUBLIC Eigen3::Eigen fmt::fmt)

@@ -1,0 +1,892 @@
+// SPDX-License-Identifier: Apache-2.0
+// Headless EGL/GLES renderer that ray-casts planar targets into exact, anti-aliased camera images.
+#include "sim_source/renderer.h"
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <GLES3/gl3.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace edgetrack {
+namespace {
+
+constexpr int kMaxSupersamples = 8;
+
+// One triangle whose clipped area is the whole viewport: (-1,-1), (3,-1), (-1,3). No vertex
+// buffer is needed; the scissor box limits it to the pixels a pass must shade.
+constexpr const char* kFullScreenVertexShader = R"(
+void main() {
+  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+
+// One point sprite per place where the separable filter is only approximate: every grid point of
+// the squares (inner corners, and where square edges meet the squares' border) and the four
+// corners of the outline. Vertex i < cols * rows is grid point (i % cols - 1, i / cols - 1).
+constexpr const char* kCornerVertexShader = R"(
+uniform mat3 uPointH;        // board (squares) -> normalised image point, homogeneous
+uniform ivec2 uPointGrid;    // squaresX, squaresY
+uniform vec4 uPointOutline;  // outline in squares
+uniform vec2 uPointFocal;
+uniform vec2 uPointCentre;
+uniform vec2 uPointImage;    // width, height
+void main() {
+  int cols = uPointGrid.x + 1;
+  int gridPoints = cols * (uPointGrid.y + 1);
+  vec2 b;
+  if (gl_VertexID < gridPoints) {
+    b = vec2(float(gl_VertexID % cols - 1), float(gl_VertexID / cols - 1));
+  } else {
+    int c = gl_VertexID - gridPoints;
+    b = vec2(c % 2 == 0 ? uPointOutline.x : uPointOutline.z,
+             c < 2 ? uPointOutline.y : uPointOutline.w);
+  }
+  vec3 p = uPointH * vec3(b, 1.0);
+  gl_PointSize = 5.0;
+  if (p.z <= 1e-9) {
+    gl_Position = vec4(2.0, 2.0, 2.0, 1.0);  // behind the camera: clipped
+    return;
+  }
+  vec2 pixel = p.xy / p.z * uPointFocal + uPointCentre;
+  gl_Position = vec4((pixel + 0.5) / uPointImage * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+
+// Compiled three times: BACKGROUND (the background alone), SCENE (one analytic evaluation per
+// pixel) and REFINE (supersampled, for the corner sprites).
+//
+// llvmpipe runs both sides of every branch under a lane mask and leaves a loop only when all
+// lanes are done, so the cost is what the code contains, not what it takes: the target loop is
+// a do-while (no extra masked pass at the end) and supersampling lives in its own program.
+//
+// Board coordinates are in units of squares, so square edges sit at integers and the checker is
+// black where floor(x) + floor(y) is even (square (i, j) spans (i-1, i] x (j-1, j]).
+constexpr const char* kFragmentShader = R"(
+precision highp float;
+precision highp int;
+
+const int kMaxTargets = 16;
+
+uniform int uCount;
+uniform mat3 uHinv[kMaxTargets];     // normalised image point (x, y, 1) -> board (squares), w = 1/z
+uniform vec4 uSquares[kMaxTargets];  // checker area in squares: xmin, ymin, xmax, ymax
+uniform vec4 uOutline[kMaxTargets];  // printed area (squares + margin) in squares
+uniform vec2 uShade[kMaxTargets];    // x: light factor, y: 1 printed face seen, 0 back seen
+uniform vec2 uFocal;
+uniform vec2 uCentre;
+uniform vec3 uAlbedo;                // black, white, back
+uniform vec3 uBgTop;
+uniform vec3 uBgBottom;
+uniform float uBgSlope;              // gradient per image row; 0 for a flat background
+uniform int uSamples;
+uniform int uGray;
+
+out vec4 fragColor;
+
+// A footprint's spread across one board axis, with the reciprocals coverage() needs. The pixel
+// mapped through the local Jacobian is a parallelogram whose extent along an axis is the sum of
+// two uniforms of widths a >= b: a trapezoid.
+struct Spread {
+  float h1;      // (a + b) / 2: no coverage beyond
+  float h2;      // (a - b) / 2: linear within
+  float invA;    // 1 / a
+  float inv2ab;  // 1 / (2 a b)
+};
+
+Spread spread(float w0, float w1) {
+  float a = max(w0, w1) + 1e-9;
+  float b = min(w0, w1);
+  return Spread(0.5 * (a + b), 0.5 * (a - b), 1.0 / a, 0.5 / (a * b + 1e-30));
+}
+
+// Fraction of the footprint centred d past an edge that lies past it: the trapezoid's CDF, the
+// exact box-filtered coverage of a straight edge. Branch-free; nothing cancels when b is tiny.
+float coverage(float d, Spread s) {
+  float ad = abs(d);
+  float e = max(s.h1 - ad, 0.0);
+  float t = ad <= s.h2 ? ad * s.invA : 0.5 - e * e * s.inv2ab;
+  return 0.5 + sign(d) * t;
+}
+
+// Coverage of the interval [lo, hi] on one axis.
+float span(float p, float lo, float hi, Spread s) {
+  return coverage(p - lo, s) - coverage(p - hi, s);
+}
+
+// Mean over the footprint of the square wave that is +1 where floor(p) is even and -1 elsewhere,
+// clipped to zero outside [lo, hi] (the squares' extent on this axis). Exact while the footprint
+// reaches no edge but the nearest one (narrower than a square); wider footprints (far or edge-on
+// boards) fade to zero, the pattern's mean, instead of aliasing.
+float clippedSquareWave(float p, float lo, float hi, Spread s) {
+  float k = floor(p + 0.5);
+  float wave = k - 2.0 * floor(0.5 * k) == 0.0 ? 1.0 : -1.0;  // the wave on [k, k+1)
+  float right = k >= lo && k + 1.0 <= hi ? wave : 0.0;
+  float left = k - 1.0 >= lo && k <= hi ? -wave : 0.0;
+  float value = mix(left, right, coverage(p - k, s));
+  return value * clamp(2.0 - 4.0 * s.h1, 0.0, 1.0);
+}
+
+vec3 backgroundAt(vec2 pixel) {
+  return mix(uBgTop, uBgBottom, clamp(pixel.y * uBgSlope, 0.0, 1.0));
+}
+
+// Radiance of what the ray through `pixel` sees, box-filtered over a square footprint of `size`
+// pixels.
+vec3 shade(vec2 pixel, float size) {
+  // The normalised ray; lens distortion will be undone here (iteratively), together with its
+  // Jacobian for the footprint, once the renderer supports it.
+  vec2 n = (pixel - uCentre) / uFocal;
+  vec2 step = vec2(size) / uFocal;
+  float w0 = 0.0;
+  float w1 = 0.0;
+  float a0 = 0.0;
+  float a1 = 0.0;
+  float r0 = 0.0;
+  float r1 = 0.0;
+  int i = 0;
+  do {
+    mat3 h = uHinv[i];
+    vec3 q = h * vec3(n, 1.0);
+    vec2 b = q.xy / q.z;
+    // Analytic Jacobian of the board coordinates: the footprint's steps along u and v.
+    vec2 du = (h[0].xy - b * h[0].z) * (step.x / q.z);
+    vec2 dv = (h[1].xy - b * h[1].z) * (step.y / q.z);
+    Spread sx = spread(abs(du.x), abs(dv.x));
+    Spread sy = spread(abs(du.y), abs(dv.y));
+    vec4 o = uOutline[i];
+    // q.z <= 0: the ray meets this plane behind the camera, or never.
+    float alpha = q.z > 0.0 ? span(b.x, o.x, o.z, sx) * span(b.y, o.y, o.w, sy) : 0.0;
+    // Black where inside the squares and floor(x) + floor(y) is even: with I the squares'
+    // indicator and w the square wave per axis, black = (Ix Iy + (Ix wx)(Iy wy)) / 2, whose four
+    // factors are each filtered exactly in one dimension.
+    vec4 s = uSquares[i];
+    float black = 0.5 * (span(b.x, s.x, s.z, sx) * span(b.y, s.y, s.w, sy) +
+                         clippedSquareWave(b.x, s.x, s.z, sx) * clippedSquareWave(b.y, s.y, s.w, sy));
+    float albedo = uShade[i].y > 0.5 ? mix(uAlbedo.y, uAlbedo.x, black) : uAlbedo.z;
+    float radiance = albedo * uShade[i].x;
+    // Keep the two nearest layers (largest 1/z) so a nearer board's anti-aliased outline blends
+    // over the board behind it rather than over the background.
+    if (alpha > 0.0 && i < uCount) {  // the loop runs once even for an empty scene
+      if (q.z > w0) {
+        w1 = w0; a1 = a0; r1 = r0;
+        w0 = q.z; a0 = alpha; r0 = radiance;
+      } else if (q.z > w1) {
+        w1 = q.z; a1 = alpha; r1 = radiance;
+      }
+    }
+    ++i;
+  } while (i < uCount);
+  return mix(mix(backgroundAt(pixel), vec3(r1), a1), vec3(r0), a0);
+}
+
+void main() {
+  // GL window coordinates put pixel centres at +0.5, OpenCV at integers. GL row y is image row
+  // v, so glReadPixels' first row is image row 0.
+  vec2 pixel = gl_FragCoord.xy - 0.5;
+#if defined(BACKGROUND)
+  vec3 rgb = backgroundAt(pixel);
+#elif defined(SCENE)
+  // One analytic evaluation over the whole pixel is exact for flat areas and straight edges.
+  vec3 rgb = shade(pixel, 1.0);
+#else
+  float size = 1.0 / float(uSamples);
+  vec3 rgb = vec3(0.0);
+  int k = 0;
+  do {
+    vec2 offset = (vec2(float(k % uSamples), float(k / uSamples)) + 0.5) * size - 0.5;
+    rgb += shade(pixel + offset, size);
+    ++k;
+  } while (k < uSamples * uSamples);
+  rgb *= size * size;
+#endif
+  if (uGray != 0) rgb = vec3(dot(rgb, vec3(0.299, 0.587, 0.114)));
+  fragColor = vec4(rgb, 1.0);
+}
+)";
+
+// EGL displays are process-wide and eglTerminate is not reference counted, so two renderers
+// sharing the display must not terminate it under each other. This is the one piece of module
+// state, and it mirrors state EGL already keeps globally.
+std::mutex gDisplayMutex;
+int gDisplayUsers = 0;
+
+void setError(std::string* error, const char* format, ...) __attribute__((format(printf, 2, 3)));
+void setError(std::string* error, const char* format, ...) {
+  if (error == nullptr) return;
+  char buffer[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(buffer, sizeof(buffer), format, args);
+  va_end(args);
+  *error = buffer;
+}
+
+// A reference to the initialised surfaceless display.
+class DisplayRef {
+ public:
+  DisplayRef() = default;
+  DisplayRef(const DisplayRef&) = delete;
+  DisplayRef& operator=(const DisplayRef&) = delete;
+  ~DisplayRef() {
+    if (display_ == EGL_NO_DISPLAY) return;
+    std::lock_guard lock(gDisplayMutex);
+    if (--gDisplayUsers == 0) eglTerminate(display_);
+  }
+
+  bool acquire(std::string* error) {
+    const char* clientExtensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+    if (clientExtensions == nullptr ||
+        std::strstr(clientExtensions, "EGL_MESA_platform_surfaceless") == nullptr) {
+      setError(error, "EGL has no EGL_MESA_platform_surfaceless (client extensions: %s)",
+               clientExtensions != nullptr ? clientExtensions : "none");
+      return false;
+    }
+    auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+        eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    if (getPlatformDisplay == nullptr) {
+      setError(error, "eglGetPlatformDisplayEXT is not available");
+      return false;
+    }
+    EGLDisplay display =
+        getPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    if (display == EGL_NO_DISPLAY) {
+      setError(error, "eglGetPlatformDisplayEXT(surfaceless) failed: EGL error 0x%x",
+               eglGetError());
+      return false;
+    }
+    std::lock_guard lock(gDisplayMutex);
+    if (gDisplayUsers == 0) {
+      EGLint major = 0;
+      EGLint minor = 0;
+      if (eglInitialize(display, &major, &minor) != EGL_TRUE) {
+        setError(error, "eglInitialize(surfaceless) failed: EGL error 0x%x", eglGetError());
+        return false;
+      }
+    }
+    ++gDisplayUsers;
+    display_ = display;
+    return true;
+  }
+
+  EGLDisplay get() const { return display_; }
+
+ private:
+  EGLDisplay display_ = EGL_NO_DISPLAY;
+};
+
+class ContextHandle {
+ public:
+  ContextHandle() = default;
+  ContextHandle(const ContextHandle&) = delete;
+  ContextHandle& operator=(const ContextHandle&) = delete;
+  ~ContextHandle() {
+    if (context_ == EGL_NO_CONTEXT) return;
+    if (eglGetCurrentContext() == context_) {
+      eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    }
+    eglDestroyContext(display_, context_);
+  }
+
+  void reset(EGLDisplay display, EGLContext context) {
+    display_ = display;
+    context_ = context;
+  }
+  EGLContext get() const { return context_; }
+  bool makeCurrent() const {
+    if (eglGetCurrentContext() == context_) return true;
+    return eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_) == EGL_TRUE;
+  }
+
+ private:
+  EGLDisplay display_ = EGL_NO_DISPLAY;
+  EGLContext context_ = EGL_NO_CONTEXT;
+};
+
+void deleteShader(GLuint name) { glDeleteShader(name); }
+void deleteProgram(GLuint name) { glDeleteProgram(name); }
+void deleteFramebuffer(GLuint name) { glDeleteFramebuffers(1, &name); }
+void deleteRenderbuffer(GLuint name) { glDeleteRenderbuffers(1, &name); }
+void deleteVertexArray(GLuint name) { glDeleteVertexArrays(1, &name); }
+
+// Owns one GL object name; deleted while the owning context is current (Impl guarantees that).
+template <void (*kDelete)(GLuint)>
+class GlName {
+ public:
+  GlName() = default;
+  GlName(const GlName&) = delete;
+  GlName& operator=(const GlName&) = delete;
+  ~GlName() {
+    if (name_ != 0) kDelete(name_);
+  }
+  void reset(GLuint name) {
+    if (name_ != 0) kDelete(name_);
+    name_ = name;
+  }
+  GLuint get() const { return name_; }
+
+ private:
+  GLuint name_ = 0;
+};
+
+// A colour target and how glReadPixels delivers it.
+struct Target {
+  GlName<deleteRenderbuffer> renderbuffer;
+  GlName<deleteFramebuffer> framebuffer;
+  GLenum readFormat = GL_RGBA;
+  GLenum readType = GL_UNSIGNED_BYTE;
+  int readBytesPerPixel = 4;
+};
+
+// One linked program and where its uniforms live (-1 where the program does not use one).
+struct Program {
+  GlName<deleteProgram> program;
+  GLint count = -1;
+  GLint hinv = -1;
+  GLint squares = -1;
+  GLint outline = -1;
+  GLint shade = -1;
+  GLint focal = -1;
+  GLint centre = -1;
+  GLint albedo = -1;
+  GLint bgTop = -1;
+  GLint bgBottom = -1;
+  GLint bgSlope = -1;
+  GLint samples = -1;
+  GLint gray = -1;
+  // Corner sprites only.
+  GLint pointH = -1;
+  GLint pointGrid = -1;
+  GLint pointOutline = -1;
+  GLint pointFocal = -1;
+  GLint pointCentre = -1;
+  GLint pointImage = -1;
+};
+
+}  // namespace
+
+struct Renderer::Impl {
+  // Declaration order is destruction order reversed: GL names go first while the context is
+  // still alive and current (see ~Impl), then the context, then the display reference.
+  DisplayRef display;
+  ContextHandle context;
+  Program backgroundProgram;
+  Program sceneProgram;
+  Program refineProgram;
+  GlName<deleteVertexArray> vertexArray;
+  Target gray;
+  Target colour;
+
+  CameraModel camera;
+  std::vector<uint8_t> scratch;  // width * height * 4, for readbacks that need converting
+  std::array<char, 256> rendererName{};
+  std::array<char, 256> lastError{};
+
+  // Per-frame staging, sized once.
+  std::array<float, kMaxTargets * 9> hinv{};
+  std::array<float, kMaxTargets * 9> forward{};
+  std::array<float, kMaxTargets * 4> squares{};
+  std::array<float, kMaxTargets * 4> outline{};
+  std::array<float, kMaxTargets * 2> shade{};
+  std::array<std::array<int, 4>, kMaxTargets> scissor{};  // x, y, w, h; w = 0: not visible
+  std::array<bool, kMaxTargets> refineTarget{};
+
+  ~Impl() {
+    if (context.get() != EGL_NO_CONTEXT) context.makeCurrent();
+  }
+
+  int fail(int code, const char* format, ...) __attribute__((format(printf, 3, 4)));
+  bool setUp(const CameraModel& model, std::string* error);
+  bool makeTarget(Target& target, GLenum internalFormat, GLenum preferredReadFormat,
+                  int preferredBytes, std::string* error);
+  bool link(Program& out, const char* vertexSource, const char* define, std::string* error);
+  int stageScene(const Scene& scene);
+  void imageBox(const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
+                const CheckerboardPattern& board, std::array<int, 4>& out) const;
+  void upload(const Program& p, const Scene& scene, bool grayOut) const;
+};
+
+int Renderer::Impl::fail(int code, const char* format, ...) {
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(lastError.data(), lastError.size(), format, args);
+  va_end(args);
+  return code;
+}
+
+namespace {
+
+bool compile(GlName<deleteShader>& shader, GLenum type, const char* define, const char* source,
+             std::string* error) {
+  shader.reset(glCreateShader(type));
+  if (shader.get() == 0) {
+    setError(error, "glCreateShader failed: GL error 0x%x", glGetError());
+    return false;
+  }
+  const char* parts[] = {"#version 300 es\n", define, source};
+  glShaderSource(shader.get(), 3, parts, nullptr);
+  glCompileShader(shader.get());
+  GLint ok = GL_FALSE;
+  glGetShaderiv(shader.get(), GL_COMPILE_STATUS, &ok);
+  if (ok != GL_TRUE) {
+    char log[2048] = {};
+    glGetShaderInfoLog(shader.get(), sizeof(log), nullptr, log);
+    setError(error, "%s shader (%s) does not compile: %s",
+             type == GL_VERTEX_SHADER ? "vertex" : "fragment", define, log);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool Renderer::Impl::link(Program& out, const char* vertexSource, const char* define,
+                          std::string* error) {
+  GlName<deleteShader> vertex;
+  GlName<deleteShader> fragment;
+  if (!compile(vertex, GL_VERTEX_SHADER, "", vertexSource, error)) return false;
+  if (!compile(fragment, GL_FRAGMENT_SHADER, define, kFragmentShader, error)) return false;
+  out.program.reset(glCreateProgram());
+  const GLuint p = out.program.get();
+  glAttachShader(p, vertex.get());
+  glAttachShader(p, fragment.get());
+  glLinkProgram(p);
+  // The shaders are freed with `vertex` and `fragment`; the linked program keeps its code.
+  glDetachShader(p, vertex.get());
+  glDetachShader(p, fragment.get());
+  GLint linked = GL_FALSE;
+  glGetProgramiv(p, GL_LINK_STATUS, &linked);
+  if (linked != GL_TRUE) {
+    char log[2048] = {};
+    glGetProgramInfoLog(p, sizeof(log), nullptr, log);
+    setError(error, "shader program (%s) does not link: %s", define, log);
+    return false;
+  }
+  out.count = glGetUniformLocation(p, "uCount");
+  out.hinv = glGetUniformLocation(p, "uHinv");
+  out.squares = glGetUniformLocation(p, "uSquares");
+  out.outline = glGetUniformLocation(p, "uOutline");
+  out.shade = glGetUniformLocation(p, "uShade");
+  out.focal = glGetUniformLocation(p, "uFocal");
+  out.centre = glGetUniformLocation(p, "uCentre");
+  out.albedo = glGetUniformLocation(p, "uAlbedo");
+  out.bgTop = glGetUniformLocation(p, "uBgTop");
+  out.bgBottom = glGetUniformLocation(p, "uBgBottom");
+  out.bgSlope = glGetUniformLocation(p, "uBgSlope");
+  out.samples = glGetUniformLocation(p, "uSamples");
+  out.gray = glGetUniformLocation(p, "uGray");
+  out.pointH = glGetUniformLocation(p, "uPointH");
+  out.pointGrid = glGetUniformLocation(p, "uPointGrid");
+  out.pointOutline = glGetUniformLocation(p, "uPointOutline");
+  out.pointFocal = glGetUniformLocation(p, "uPointFocal");
+  out.pointCentre = glGetUniformLocation(p, "uPointCentre");
+  out.pointImage = glGetUniformLocation(p, "uPointImage");
+  // Every program reads the background and the output kind; the scene programs the targets.
+  if (out.bgTop < 0 || out.gray < 0) {
+    setError(error, "shader program (%s) lacks its background uniforms", define);
+    return false;
+  }
+  if (std::strcmp(define, "#define BACKGROUND\n") != 0 && (out.hinv < 0 || out.shade < 0)) {
+    setError(error, "shader program (%s) lacks its target uniforms", define);
+    return false;
+  }
+  return true;
+}
+
+bool Renderer::Impl::makeTarget(Target& target, GLenum internalFormat, GLenum preferredReadFormat,
+                                int preferredBytes, std::string* error) {
+  GLuint name = 0;
+  glGenRenderbuffers(1, &name);
+  target.renderbuffer.reset(name);
+  glBindRenderbuffer(GL_RENDERBUFFER, name);
+  glRenderbufferStorage(GL_RENDERBUFFER, internalFormat, camera.width, camera.height);
+  name = 0;
+  glGenFramebuffers(1, &name);
+  target.framebuffer.reset(name);
+  glBindFramebuffer(GL_FRAMEBUFFER, name);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                            target.renderbuffer.get());
+  const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+  if (status != GL_FRAMEBUFFER_COMPLETE) {
+    setError(error, "framebuffer of %dx%d (format 0x%x) is incomplete: 0x%x", camera.width,
+             camera.height, internalFormat, status);
+    return false;
+  }
+  // GLES always reads GL_RGBA/GL_UNSIGNED_BYTE; the implementation's extra format lets the
+  // readback land directly in the caller's buffer when it matches the output.
+  GLint format = 0;
+  GLint type = 0;
+  glGetIntegerv(GL_IMPLEMENTATION_COLOR_READ_FORMAT, &format);
+  glGetIntegerv(GL_IMPLEMENTATION_COLOR_READ_TYPE, &type);
+  if (static_cast<GLenum>(format) == preferredReadFormat &&
+      static_cast<GLenum>(type) == GL_UNSIGNED_BYTE) {
+    target.readFormat = preferredReadFormat;
+    target.readBytesPerPixel = preferredBytes;
+  } else {
+    target.readFormat = GL_RGBA;
+    target.readBytesPerPixel = 4;
+  }
+  target.readType = GL_UNSIGNED_BYTE;
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
+    setError(error, "setting up a %dx%d framebuffer failed: GL error 0x%x", camera.width,
+             camera.height, e);
+    return false;
+  }
+  return true;
+}
+
+bool Renderer::Impl::setUp(const CameraModel& model, std::string* error) {
+  camera = model;
+  if (!display.acquire(error)) return false;
+  if (eglBindAPI(EGL_OPENGL_ES_API) != EGL_TRUE) {
+    setError(error, "eglBindAPI(GLES) failed: EGL error 0x%x", eglGetError());
+    return false;
+  }
+  // EGL_SURFACE_TYPE defaults to windows, which a surfaceless display has none of.
+  const EGLint configAttributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_SURFACE_TYPE,
+                                     EGL_PBUFFER_BIT, EGL_NONE};
+  EGLConfig config = nullptr;
+  EGLint configCount = 0;
+  if (eglChooseConfig(display.get(), configAttributes, &config, 1, &configCount) != EGL_TRUE ||
+      configCount < 1) {
+    setError(error, "no EGL config supports OpenGL ES 3 (EGL error 0x%x)", eglGetError());
+    return false;
+  }
+  const EGLint contextAttributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_NONE};
+  EGLContext raw = eglCreateContext(display.get(), config, EGL_NO_CONTEXT, contextAttributes);
+  if (raw == EGL_NO_CONTEXT) {
+    setError(error, "eglCreateContext(GLES 3) failed: EGL error 0x%x", eglGetError());
+    return false;
+  }
+  context.reset(display.get(), raw);
+  if (!context.makeCurrent()) {
+    setError(error, "eglMakeCurrent without a surface failed: EGL error 0x%x", eglGetError());
+    return false;
+  }
+  const auto* name = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  std::snprintf(rendererName.data(), rendererName.size(), "%s", name != nullptr ? name : "?");
+
+  GLint maxSize = 0;
+  glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &maxSize);
+  if (camera.width > maxSize || camera.height > maxSize) {
+    setError(error, "%dx%d exceeds the GL renderbuffer limit of %d", camera.width, camera.height,
+             maxSize);
+    return false;
+  }
+  if (!link(backgroundProgram, kFullScreenVertexShader, "#define BACKGROUND\n", error))
+    return false;
+  if (!link(sceneProgram, kFullScreenVertexShader, "#define SCENE\n", error)) return false;
+  if (!link(refineProgram, kCornerVertexShader, "#define REFINE\n", error)) return false;
+
+  GLuint vao = 0;
+  glGenVertexArrays(1, &vao);
+  vertexArray.reset(vao);
+
+  // Gray renders to one channel when the driver can read that channel back directly.
+  if (!makeTarget(gray, GL_R8, GL_RED, 1, error)) return false;
+  if (!makeTarget(colour, GL_RGBA8, GL_RGB, 3, error)) return false;
+
+  glDisable(GL_DITHER);
+  glDisable(GL_BLEND);
+  glDisable(GL_DEPTH_TEST);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  scratch.assign(static_cast<std::size_t>(camera.width) * camera.height * 4, 0);
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
+    setError(error, "GL setup failed: GL error 0x%x", e);
+    return false;
+  }
+  return true;
+}
+
+void Renderer::Impl::imageBox(const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
+                              const CheckerboardPattern& board, std::array<int, 4>& out) const {
+  // A board wholly in front of the camera projects inside the hull of its projected corners, so
+  // only the pixels of that box need the scene program. Otherwise every pixel might see it.
+  constexpr double kPadPx = 2.0;
+  const double s = board.squareSizeM;
+  const double x0 = -s - board.marginM;
+  const double y0 = -s - board.marginM;
+  const double x1 = (board.squaresX - 1) * s + board.marginM;
+  const double y1 = (board.squaresY - 1) * s + board.marginM;
+  double umin = 1e30;
+  double vmin = 1e30;
+  double umax = -1e30;
+  double vmax = -1e30;
+  bool allInFront = true;
+  for (const auto& [x, y] :
+       {std::pair{x0, y0}, std::pair{x1, y0}, std::pair{x0, y1}, std::pair{x1, y1}}) {
+    const Eigen::Vector3d p = r.col(0) * x + r.col(1) * y + t;
+    if (!(p.z() > 1e-6)) {
+      allInFront = false;
+      break;
+    }
+    const double u = camera.fx * p.x() / p.z() + camera.cx;
+    const double v = camera.fy * p.y() / p.z() + camera.cy;
+    umin = std::min(umin, u);
+    vmin = std::min(vmin, v);
+    umax = std::max(umax, u);
+    vmax = std::max(vmax, v);
+  }
+  if (!allInFront) {
+    out = {0, 0, camera.width, camera.height};
+    return;
+  }
+  // Pixel u covers window x in [u, u+1): shade pixels floor(umin - pad) .. ceil(umax + pad).
+  const double lo_u = std::clamp(std::floor(umin - kPadPx), 0.0, double(camera.width));
+  const double lo_v = std::clamp(std::floor(vmin - kPadPx), 0.0, double(camera.height));
+  const double hi_u = std::clamp(std::ceil(umax + kPadPx) + 1.0, 0.0, double(camera.width));
+  const double hi_v = std::clamp(std::ceil(vmax + kPadPx) + 1.0, 0.0, double(camera.height));
+  out = {static_cast<int>(lo_u), static_cast<int>(lo_v), static_cast<int>(hi_u - lo_u),
+         static_cast<int>(hi_v - lo_v)};
+}
+
+int Renderer::Impl::stageScene(const Scene& scene) {
+  if (scene.count > kMaxTargets) {
+    return fail(-EINVAL, "scene has %u targets, at most %zu are supported", scene.count,
+                kMaxTargets);
+  }
+  const int samples = scene.settings.supersamples;
+  if (samples < 1 || samples > kMaxSupersamples) {
+    return fail(-EINVAL, "supersamples must be 1..%d, got %d", kMaxSupersamples, samples);
+  }
+  const Eigen::Vector3d lightRaw(scene.light.directionCam[0], scene.light.directionCam[1],
+                                 scene.light.directionCam[2]);
+  const double lightNorm = lightRaw.norm();
+  if (!(lightNorm > 0) || !std::isfinite(lightNorm)) {
+    return fail(-EINVAL, "light direction must be a finite non-zero vector");
+  }
+  const Eigen::Vector3d light = lightRaw / lightNorm;
+  for (uint32_t i = 0; i < scene.count; ++i) {
+    const SceneTarget& target = scene.targets[i];
+    if (target.kind != PatternKind::kCheckerboard) {
+      return fail(-EINVAL, "target %u: unsupported pattern kind %d", target.id,
+                  static_cast<int>(target.kind));
+    }
+    if (const char* problem = checkerboardProblem(target.board)) {
+      return fail(-EINVAL, "target %u: %s", target.id, problem);
+    }
+    const CheckerboardPattern& board = target.board;
+    const Eigen::Matrix3d r = target.pose.orientation.normalized().toRotationMatrix();
+    const Eigen::Vector3d& t = target.pose.positionM;
+    if (!t.allFinite() || !r.allFinite()) {
+      return fail(-EINVAL, "target %u: pose is not finite", target.id);
+    }
+    // Board point (x, y, 0) -> normalised image point is [r1 r2 t]. Scaled to squares it feeds
+    // the corner sprites; its inverse feeds the per-pixel rays, and the inverse's third row
+    // yields 1/z of the hit.
+    Eigen::Matrix3d h;
+    h.col(0) = r.col(0) * board.squareSizeM;
+    h.col(1) = r.col(1) * board.squareSizeM;
+    h.col(2) = t;
+    float* inv = &hinv[i * 9];
+    float* fwd = &forward[i * 9];
+    const double det = h.determinant();
+    const bool degenerate = !(std::abs(det) > 1e-15 * board.squareSizeM * board.squareSizeM);
+    const Eigen::Matrix3d inverse =
+        degenerate ? Eigen::Matrix3d::Zero().eval() : Eigen::Matrix3d(h.inverse());
+    for (int col = 0; col < 3; ++col) {
+      for (int row = 0; row < 3; ++row) {
+        inv[col * 3 + row] = static_cast<float>(inverse(row, col));
+        fwd[col * 3 + row] = static_cast<float>(h(row, col));
+      }
+    }
+    const double m = board.marginM / board.squareSizeM;
+    squares[i * 4 + 0] = -1.0f;
+    squares[i * 4 + 1] = -1.0f;
+    squares[i * 4 + 2] = static_cast<float>(board.squaresX - 1);
+    squares[i * 4 + 3] = static_cast<float>(board.squaresY - 1);
+    outline[i * 4 + 0] = static_cast<float>(-1.0 - m);
+    outline[i * 4 + 1] = static_cast<float>(-1.0 - m);
+    outline[i * 4 + 2] = static_cast<float>(board.squaresX - 1 + m);
+    outline[i * 4 + 3] = static_cast<float>(board.squaresY - 1 + m);
+    // The printed face looks along -z of the board: visible when the camera is on that side.
+    const Eigen::Vector3d normalInto = r.col(2);
+    const bool front = normalInto.dot(t) > 0;
+    const double cosine = front ? normalInto.dot(light) : -normalInto.dot(light);
+    shade[i * 2 + 0] =
+        static_cast<float>(scene.light.ambient + scene.light.diffuse * std::max(0.0, cosine));
+    shade[i * 2 + 1] = front ? 1.0f : 0.0f;
+    if (degenerate) {
+      // The camera centre lies in the board plane: the board is an invisible line.
+      scissor[i] = {0, 0, 0, 0};
+    } else {
+      imageBox(r, t, board, scissor[i]);
+    }
+    refineTarget[i] = front && !degenerate && samples > 1;
+  }
+  return 0;
+}
+
+void Renderer::Impl::upload(const Program& p, const Scene& s, bool grayOut) const {
+  // glUniform* on location -1 is a no-op, so programs that lack a uniform just skip it.
+  const GLsizei n = static_cast<GLsizei>(std::max<uint32_t>(s.count, 1));
+  glUseProgram(p.program.get());
+  glUniform1i(p.count, static_cast<GLint>(s.count));
+  glUniformMatrix3fv(p.hinv, n, GL_FALSE, hinv.data());
+  glUniform4fv(p.squares, n, squares.data());
+  glUniform4fv(p.outline, n, outline.data());
+  glUniform2fv(p.shade, n, shade.data());
+  glUniform2f(p.focal, static_cast<float>(camera.fx), static_cast<float>(camera.fy));
+  glUniform2f(p.centre, static_cast<float>(camera.cx), static_cast<float>(camera.cy));
+  glUniform3f(p.albedo, static_cast<float>(s.material.blackAlbedo),
+              static_cast<float>(s.material.whiteAlbedo),
+              static_cast<float>(s.material.backAlbedo));
+  const Background& bg = s.background;
+  const bool gradient = bg.kind == BackgroundKind::kSkyGradient;
+  const std::array<float, 3>& bottom = gradient ? bg.bottom : bg.top;
+  glUniform3f(p.bgTop, bg.top[0], bg.top[1], bg.top[2]);
+  glUniform3f(p.bgBottom, bottom[0], bottom[1], bottom[2]);
+  glUniform1f(p.bgSlope,
+              gradient && camera.height > 1 ? 1.0f / static_cast<float>(camera.height - 1) : 0.0f);
+  glUniform1i(p.samples, s.settings.supersamples);
+  glUniform1i(p.gray, grayOut ? 1 : 0);
+  glUniform2f(p.pointFocal, static_cast<float>(camera.fx), static_cast<float>(camera.fy));
+  glUniform2f(p.pointCentre, static_cast<float>(camera.cx), static_cast<float>(camera.cy));
+  glUniform2f(p.pointImage, static_cast<float>(camera.width), static_cast<float>(camera.height));
+}
+
+Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Renderer::~Renderer() = default;
+
+std::unique_ptr<Renderer> Renderer::create(const CameraModel& camera, std::string* error) {
+  if (const std::string problem = camera.validate(); !problem.empty()) {
+    setError(error, "invalid camera: %s", problem.c_str());
+    return nullptr;
+  }
+  if (camera.hasDistortion()) {
+    setError(error,
+             "lens distortion is not supported by the renderer yet; set the distortion "
+             "coefficients to zero");
+    return nullptr;
+  }
+  auto impl = std::make_unique<Impl>();
+  if (!impl->setUp(camera, error)) return nullptr;
+  return std::unique_ptr<Renderer>(new Renderer(std::move(impl)));
+}
+
+int Renderer::render(const Scene& scene, PixelFormat format, uint8_t* out, int strideBytes) {
+  Impl& s = *impl_;
+  s.lastError[0] = '\0';
+  if (format != PixelFormat::kGray8 && format != PixelFormat::kRgb8) {
+    return s.fail(-EINVAL, "render supports GREY and RGB3, not %s", pixelFormatName(format));
+  }
+  const int bpp = bytesPerPixel(format);
+  const int width = s.camera.width;
+  const int height = s.camera.height;
+  if (out == nullptr) return s.fail(-EINVAL, "output buffer is null");
+  if (strideBytes < width * bpp) {
+    return s.fail(-EINVAL, "stride %d is less than %d pixels of %d bytes", strideBytes, width, bpp);
+  }
+  if (const int rc = s.stageScene(scene); rc != 0) return rc;
+  if (!s.context.makeCurrent()) {
+    return s.fail(-EIO, "eglMakeCurrent failed: EGL error 0x%x", eglGetError());
+  }
+
+  const bool gray = format == PixelFormat::kGray8;
+  Target& target = gray ? s.gray : s.colour;
+  glBindFramebuffer(GL_FRAMEBUFFER, target.framebuffer.get());
+  glViewport(0, 0, width, height);
+  glBindVertexArray(s.vertexArray.get());
+
+  // Pass 1: the background everywhere (cheap).
+  s.upload(s.backgroundProgram, scene, gray);
+  glDisable(GL_SCISSOR_TEST);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  // Pass 2: the analytic scene over each target's box. Every box evaluates all targets, so
+  // overlapping boxes write identical pixels and occlusion needs no ordering.
+  if (scene.count > 0) {
+    s.upload(s.sceneProgram, scene, gray);
+    glEnable(GL_SCISSOR_TEST);
+    for (uint32_t i = 0; i < scene.count; ++i) {
+      const std::array<int, 4>& box = s.scissor[i];
+      if (box[2] <= 0 || box[3] <= 0) continue;
+      glScissor(box[0], box[1], box[2], box[3]);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glDisable(GL_SCISSOR_TEST);
+    // Pass 3: supersample the few pixels around corners, overwriting pass 2 there.
+    s.upload(s.refineProgram, scene, gray);
+    for (uint32_t i = 0; i < scene.count; ++i) {
+      if (!s.refineTarget[i]) continue;
+      const CheckerboardPattern& board = scene.targets[i].board;
+      glUniformMatrix3fv(s.refineProgram.pointH, 1, GL_FALSE, &s.forward[i * 9]);
+      glUniform2i(s.refineProgram.pointGrid, board.squaresX, board.squaresY);
+      glUniform4fv(s.refineProgram.pointOutline, 1, &s.outline[i * 4]);
+      glDrawArrays(GL_POINTS, 0, (board.squaresX + 1) * (board.squaresY + 1) + 4);
+    }
+  }
+
+  const bool direct = target.readBytesPerPixel == bpp && strideBytes % bpp == 0;
+  if (direct) {
+    // Row length in pixels makes GL skip the caller's padding instead of writing it.
+    glPixelStorei(GL_PACK_ROW_LENGTH, strideBytes / bpp);
+    glReadPixels(0, 0, width, height, target.readFormat, target.readType, out);
+    glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+  } else {
+    glReadPixels(0, 0, width, height, target.readFormat, target.readType, s.scratch.data());
+  }
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
+    return s.fail(-EIO, "drawing or reading back the frame failed: GL error 0x%x", e);
+  }
+  if (!direct) {
+    const int srcBpp = target.readBytesPerPixel;
+    for (int v = 0; v < height; ++v) {
+      const uint8_t* src = s.scratch.data() + static_cast<std::size_t>(v) * width * srcBpp;
+      uint8_t* dst = out + static_cast<std::size_t>(v) * strideBytes;
+      for (int u = 0; u < width; ++u) {
+        for (int c = 0; c < bpp; ++c) dst[u * bpp + c] = src[u * srcBpp + c];
+      }
+    }
+  }
+  return 0;
+}
+
+const char* Renderer::lastError() const { return impl_->lastError.data(); }
+const CameraModel& Renderer::camera() const { return impl_->camera; }
+const char* Renderer::glRendererName() const { return impl_->rendererName.data(); }
+
+const char* checkerboardProblem(const CheckerboardPattern& board) {
+  if (board.squaresX < 2 || board.squaresX > 1000) return "squaresX must be 2..1000";
+  if (board.squaresY < 2 || board.squaresY > 1000) return "squaresY must be 2..1000";
+  if (!std::isfinite(board.squareSizeM) || board.squareSizeM <= 0) {
+    return "squareSizeM must be a finite number > 0";
+  }
+  if (!std::isfinite(board.marginM) || board.marginM < 0) {
+    return "marginM must be a finite number >= 0";
+  }
+  return nullptr;
+}
+
+Eigen::Vector3d checkerboardCentreM(const CheckerboardPattern& board) {
+  // Squares span [-s, (n-1)s] on each axis and the margin is symmetric.
+  return Eigen::Vector3d(0.5 * (board.squaresX - 2) * board.squareSizeM,
+                         0.5 * (board.squaresY - 2) * board.squareSizeM, 0.0);
+}
+
+Background Background::flat(float r, float g, float b) {
+  Background bg;
+  bg.kind = BackgroundKind::kFlat;
+  bg.top = {r, g, b};
+  bg.bottom = bg.top;
+  return bg;
+}
+
+Background Background::sky() {
+  Background bg;
+  bg.kind = BackgroundKind::kSkyGradient;
+  bg.top = {0.45f, 0.62f, 0.88f};
+  bg.bottom = {0.86f, 0.88f, 0.90f};
+  return bg;
+}
+
+}  // namespace edgetrack

@@ -1,0 +1,146 @@
+// SPDX-License-Identifier: Apache-2.0
+// Headless EGL/GLES renderer that ray-casts planar targets into exact, anti-aliased camera images.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "capture/frame.h"
+#include "common/camera_model.h"
+#include "common/pose.h"
+
+namespace edgetrack {
+
+/// What is printed on a target. Only checkerboards exist so far; an AprilTag kind will add its own
+/// pattern struct next to SceneTarget::board, so callers that set `board` keep compiling.
+enum class PatternKind : uint8_t {
+  kCheckerboard = 1,
+};
+
+/// A printed checkerboard in the board frame the tracker uses:
+///  - square (i, j), i = 0..squaresX-1 along board x, j = 0..squaresY-1 along board y, occupies
+///    x in [(i-1)s, i s], y in [(j-1)s, j s] (s = squareSizeM);
+///  - the origin is the inner corner shared by squares (0,0) and (1,1); inner corners lie at
+///    (i s, j s), i = 0..squaresX-2, j = 0..squaresY-2;
+///  - square (i, j) is black when i + j is even, so square (0,0) is black;
+///  - z = x cross y points into the board; the printed face is the z = 0 plane seen from -z.
+/// A white margin of marginM surrounds the squares on all four sides.
+struct CheckerboardPattern {
+  int squaresX = 10;           ///< squares along board x (the longer side by convention)
+  int squaresY = 7;            ///< squares along board y
+  double squareSizeM = 0.005;  ///< metres
+  double marginM = 0.005;      ///< metres of white around the squares
+};
+
+/// nullptr if the pattern can be rendered and tracked, else a static message naming the bad field.
+/// Allocation-free, so render() can check every frame.
+const char* checkerboardProblem(const CheckerboardPattern& board);
+/// The centre of the printed area (squares plus margin) in the board frame, metres: the natural
+/// point for a trajectory to move and rotate the board about.
+Eigen::Vector3d checkerboardCentreM(const CheckerboardPattern& board);
+
+struct SceneTarget {
+  uint16_t id = 0;
+  PatternKind kind = PatternKind::kCheckerboard;
+  CheckerboardPattern board;
+  Pose pose;  ///< target frame -> camera frame
+};
+
+enum class BackgroundKind : uint8_t {
+  kFlat,         ///< every background pixel is `top`
+  kSkyGradient,  ///< `top` at image row 0 blending linearly to `bottom` at the last row
+};
+
+/// Linear colours, each channel 0..1 (written to 8 bits without gamma).
+struct Background {
+  BackgroundKind kind = BackgroundKind::kFlat;
+  std::array<float, 3> top{0.5f, 0.5f, 0.5f};
+  std::array<float, 3> bottom{0.5f, 0.5f, 0.5f};
+
+  static Background flat(float r, float g, float b);
+  /// A pale blue sky fading to a hazy horizon.
+  static Background sky();
+};
+
+/// One directional light plus ambient: radiance = albedo * (ambient + diffuse * max(0, cos)).
+struct Light {
+  /// Direction the light travels, camera frame (need not be unit length). The default lights
+  /// along the optical axis, like a ring light on the camera: a board facing the camera gets the
+  /// full diffuse term.
+  std::array<double, 3> directionCam{0.0, 0.0, 1.0};
+  double ambient = 0.3;
+  double diffuse = 0.7;
+};
+
+/// Reflectances of the printed surfaces, 0..1.
+struct Material {
+  double blackAlbedo = 0.08;
+  double whiteAlbedo = 0.9;
+  double backAlbedo = 0.35;  ///< the unprinted back of a target: a dull uniform grey
+};
+
+struct RenderSettings {
+  /// Sub-pixel samples per axis (1..8) for the pixels within 2.5 px of a checker grid point or an
+  /// outline corner. Every other pixel gets one analytic box filter over its whole footprint,
+  /// which is exact for flat areas and straight edges; at corners the separable filter is an
+  /// approximation once a board is rotated in the image, and each of the N x N sub-footprints
+  /// shrinks its error. 2 costs ~1 ms per board; 4 gets costly with many boards.
+  int supersamples = 2;
+};
+
+/// Everything one frame shows. Plain fixed-size data: building one never allocates.
+struct Scene {
+  std::array<SceneTarget, kMaxTargets> targets{};
+  uint32_t count = 0;  ///< targets[0..count) are drawn
+  Background background;
+  Light light;
+  Material material;
+  RenderSettings settings;
+};
+
+/// Renders Scenes through one camera with OpenGL ES 3 on a surfaceless EGL display (Mesa's
+/// llvmpipe here, so no GPU is needed).
+///
+/// Every pixel is computed by casting its ray onto each target plane (the inverse homography,
+/// computed in double on the CPU per target per frame) and box-filtering the pattern analytically
+/// over the pixel's footprint, not by rasterising geometry: a straight edge at sub-pixel position
+/// e gives exactly the covered area fraction in its pixels. Pixel centres sit at integer (u, v) as
+/// in OpenCV; the pixel (u, v) covers [u-0.5, u+0.5] x [v-0.5, v+0.5]; row 0 is image row 0.
+/// Nearer targets occlude farther ones; a target seen from behind shows Material::backAlbedo.
+///
+/// Lens distortion is not implemented yet: create() refuses a camera with non-zero coefficients.
+///
+/// Threading: the renderer owns an EGL context and makes it current on the calling thread in
+/// create(), render() and the destructor. Use it from one thread at a time; the context must not
+/// be current on another thread when it is used or destroyed.
+class Renderer {
+ public:
+  /// Creates the EGL display, a GLES 3 context, the shaders and framebuffers sized to `camera`,
+  /// and the scratch memory render() needs. Returns nullptr and sets *error (if non-null) on
+  /// failure, releasing everything made so far.
+  static std::unique_ptr<Renderer> create(const CameraModel& camera, std::string* error);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  /// Renders `scene` into `out`, camera.width x camera.height pixels of `format` (kGray8 or
+  /// kRgb8), rows `strideBytes` apart (>= width * bytes per pixel; bytes past each row's pixels
+  /// are left untouched). The caller owns `out`. Allocation-free. Returns 0, -EINVAL for bad
+  /// arguments or an invalid scene, -EIO for a GL failure; lastError() then says why.
+  int render(const Scene& scene, PixelFormat format, uint8_t* out, int strideBytes);
+
+  /// Why the last failing render() failed; empty after a success. Valid until the next render().
+  const char* lastError() const;
+  const CameraModel& camera() const;
+  /// The GL_RENDERER string, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
+  const char* glRendererName() const;
+
+ private:
+  struct Impl;
+  explicit Renderer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace edgetrack

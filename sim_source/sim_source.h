@@ -1,0 +1,103 @@
+// SPDX-License-Identifier: Apache-2.0
+// The synthetic camera: renders moving targets into frames with exact ground-truth poses.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "capture/frame_source.h"
+#include "common/camera_model.h"
+#include "sim_source/renderer.h"
+#include "sim_source/trajectory.h"
+
+namespace edgetrack {
+
+/// A FrameSource that renders its frames (see Renderer) and attaches each target's true pose.
+/// Frame n shows every target at its trajectory's pose at t = n / fps seconds.
+///
+/// Threading: start() creates an EGL context and dequeue() renders with it; call start(),
+/// dequeue(), requeue(), stop() and the destructor from one thread (the frame loop).
+class SimSource final : public FrameSource {
+ public:
+  struct Target {
+    uint16_t id = 0;
+    PatternKind kind = PatternKind::kCheckerboard;
+    CheckerboardPattern board;
+    std::shared_ptr<const Trajectory> trajectory;  ///< required; may be shared between targets
+  };
+
+  struct Config {
+    /// The prototype's camera: 1920x1080, 60 degrees vertical FOV, centred, no distortion.
+    CameraModel camera = CameraModel::fromVerticalFov(1920, 1080, 60.0);
+    std::vector<Target> targets;  ///< at most kMaxTargets, distinct ids
+    double fps = 30;              ///< frames per second of simulated time
+    /// true: pace dequeue() to fps on CLOCK_MONOTONIC like a real camera; a frame whose slot has
+    /// passed while the caller was busy is skipped and counted as dropped (a sequence gap).
+    /// false: render each frame as soon as it is asked for, never dropping.
+    bool realtime = true;
+    Background background;
+    Light light;
+    Material material;
+    RenderSettings render;
+    PixelFormat format = PixelFormat::kGray8;  ///< kGray8 or kRgb8
+    uint64_t frameLimit = 0;  ///< frames to deliver before dequeue() returns -EPIPE; 0 = unlimited
+    /// Frame buffers in the ring (2..16). One always stays with the source, as a V4L2 driver
+    /// keeps one queued, so maxOutstanding() = bufferCount - 1.
+    int bufferCount = 3;
+  };
+
+  /// Checks the configuration; no EGL work happens until start(). Returns nullptr and sets
+  /// *error (if non-null) on an invalid configuration.
+  static std::unique_ptr<SimSource> create(Config config, std::string* error);
+  ~SimSource() override;
+
+  /// Creates the renderer (first time only) and the frame ring, and starts a fresh stream at
+  /// sequence 0, t = 0. Returns 0, -EBUSY if already streaming, -ENODEV if EGL/GL cannot be set
+  /// up (lastError() says why), -ENOMEM.
+  int start() override;
+  void stop() override;
+  /// Renders the next frame into a free buffer. timeoutMs < 0 waits as long as pacing needs.
+  /// Returns 0, -EAGAIN (realtime: the next frame is not due within timeoutMs; the call has
+  /// waited timeoutMs), -EBUSY (maxOutstanding() frames are held), -EPIPE (not streaming, or
+  /// frameLimit frames delivered), -EIO (rendering failed; counted as errored).
+  int dequeue(FrameView& frame, int timeoutMs) override;
+  /// Returns a frame's buffer; views of another stream or slot are ignored.
+  void requeue(const FrameView& frame) override;
+
+  SourceInfo info() const override;
+  SourceCounters counters() const override { return counters_; }
+  const char* describe() const override { return "sim"; }
+  int maxOutstanding() const override { return config_.bufferCount - 1; }
+
+  /// Why start() or dequeue() last failed, or "".
+  const char* lastError() const { return lastError_.data(); }
+  const Config& config() const { return config_; }
+
+ private:
+  struct Slot {
+    std::vector<uint8_t> pixels;
+    GroundTruth truth;
+    uint64_t sequence = 0;
+    bool outstanding = false;
+  };
+
+  explicit SimSource(Config config);
+  int64_t dueUtime(uint64_t sequence) const;
+
+  Config config_;
+  std::unique_ptr<Renderer> renderer_;
+  std::vector<Slot> slots_;
+  Scene scene_;
+  int strideBytes_ = 0;
+  bool streaming_ = false;
+  uint64_t sequence_ = 0;
+  int outstanding_ = 0;
+  int64_t startUtime_ = 0;
+  SourceCounters counters_;
+  std::array<char, 512> lastError_{};  // fixed so a failing dequeue() need not allocate
+};
+
+}  // namespace edgetrack

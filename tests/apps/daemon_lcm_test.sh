@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# edgetrackd on the synthetic camera publishes over real LCM UDP multicast inside a private network
+# namespace; `edgetrack monitor`, a separate process, receives poses and checks them against the
+# ground truth: at 0.3 m, facing the camera within 30 degrees, at most 0.5 mm and 0.1 degree.
+# A negative control (a calibration 2 % off) must make the same check fail.
+source "$(dirname "$0")/lib.sh"
+if [ "${EDGETRACK_NETNS:-}" != 1 ]; then
+  exec bash "$NETNS_RUN" bash "$0" "$@"
+fi
+
+cat >"$tmp/daemon.toml" <<'TOML'
+[daemon]
+status_period_s = 0.5
+[source]
+kind = "sim"
+[source.sim]
+fps = 15
+motion = "scripted"
+distance_m = 0.3
+depth_amplitude_m = 0.0
+max_tilt_deg = 28
+max_roll_deg = 90
+period_s = 4
+[[target]]
+id = 7
+[lcm]
+url = "udpm://239.255.76.67:7667?ttl=0"
+TOML
+
+# run_pair CONFIG MONITOR-ARGS...: starts the daemon, runs the monitor to completion, stops the
+# daemon with SIGTERM; leaves the monitor's exit in $monitor_rc and the daemon's in $daemon_rc.
+run_pair() {
+  local config=$1
+  shift
+  "$EDGETRACKD" --config "$config" 2>"$tmp/daemon.err" &
+  local daemon=$!
+  "$EDGETRACK" monitor --json --timeout 120 "$@" >"$tmp/monitor.out" 2>"$tmp/monitor.err"
+  monitor_rc=$?
+  kill -TERM "$daemon" 2>/dev/null
+  local waited=0
+  while kill -0 "$daemon" 2>/dev/null && [ $waited -lt 50 ]; do sleep 0.1; waited=$((waited + 1)); done
+  if kill -0 "$daemon" 2>/dev/null; then kill -KILL "$daemon"; daemon_rc=killed; else
+    wait "$daemon"; daemon_rc=$?
+  fi
+}
+
+run_pair "$tmp/daemon.toml" --count 40 --min-poses 40 --check-position-mm 0.5 --check-angle-deg 0.1
+summary=$(grep '"type":"summary"' "$tmp/monitor.out")
+if [ "$monitor_rc" -eq 0 ]; then pass "40 poses over udpm within 0.5 mm / 0.1 deg: $summary"; else
+  fail "monitor check (exit $monitor_rc): $summary $(cat "$tmp/monitor.err")"
+  sed 's/^/     | /' "$tmp/daemon.err" | tail -20
+fi
+[ "$daemon_rc" = 0 ] && pass "daemon exits 0 on SIGTERM" || fail "daemon exit on SIGTERM: $daemon_rc"
+expect_in "$tmp/monitor.out" '"state":"RUNNING"' "status channel reports RUNNING"
+expect_in "$tmp/daemon.err" "received Terminated, stopping" "daemon logs its shutdown"
+
+# Negative control: fx and fy 2 % too long. Poses are still found but their depth is 2 % off
+# (6 mm at 0.3 m), so the very same check must fail.
+python3 - "$tmp/cam.yaml" <<'PY'
+import math, sys
+fy = 540 / math.tan(math.radians(30)) * 1.02
+open(sys.argv[1], "w").write(f"""%YAML:1.0
+---
+image_width: 1920
+image_height: 1080
+camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ {fy!r}, 0., 959.5, 0., {fy!r}, 539.5, 0., 0., 1. ]
+distortion_coefficients: !!opencv-matrix
+   rows: 1
+   cols: 5
+   dt: d
+   data: [ 0., 0., 0., 0., 0. ]
+""")
+PY
+sed 's/^\[source\]$/[camera]\ncalibration = "cam.yaml"\n[source]/' "$tmp/daemon.toml" >"$tmp/wrong.toml"
+run_pair "$tmp/wrong.toml" --count 10 --min-poses 10 --check-position-mm 0.5 --check-angle-deg 0.1
+if [ "$monitor_rc" -ne 0 ] && grep -q "max position error" "$tmp/monitor.err"; then
+  pass "negative control: a 2 % calibration error fails the check"
+else
+  fail "negative control passed the check (exit $monitor_rc): $(grep summary "$tmp/monitor.out")"
+fi
+finish

@@ -1,0 +1,244 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tests of the daemon's pipeline: what reaches the wire, in which order, and what never does.
+#include "apps/common/pipeline.h"
+
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "capture/memory_source.h"
+#include "transport/recording_bus.h"
+
+namespace edgetrack {
+namespace {
+
+constexpr int kWidth = 64;
+constexpr int kHeight = 48;
+
+// A target tracker whose answer the test sets.
+class ScriptedTarget final : public TargetTracker {
+ public:
+  explicit ScriptedTarget(uint16_t id) : id_(id) {}
+  uint16_t id() const override { return id_; }
+  TargetKind kind() const override { return TargetKind::kCheckerboard; }
+  void process(const cv::Mat&, const CameraModel&, TargetObservation& out) override {
+    out = answer;
+    out.targetId = id_;
+  }
+  void reset() override {}
+
+  TargetObservation answer;
+
+ private:
+  uint16_t id_;
+};
+
+TargetObservation goodObservation() {
+  TargetObservation o;
+  o.found = true;
+  o.pose.positionM = Eigen::Vector3d(0.01, -0.02, 0.3);
+  o.pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()));
+  o.reprojectionErrorPx = 0.05;
+  o.cornerCount = 54;
+  o.flags = obsflags::kFound | obsflags::kRefined;
+  return o;
+}
+
+class PipelineTest : public ::testing::Test {
+ protected:
+  void build(int frames, int imageWidth = kWidth, bool withTruth = true) {
+    MemorySource::Config sc;
+    for (int i = 0; i < frames; ++i) {
+      MemorySource::Image im;
+      im.width = imageWidth;
+      im.height = kHeight;
+      im.strideBytes = imageWidth;
+      im.pixels.assign(static_cast<std::size_t>(imageWidth) * kHeight, 128);
+      if (withTruth) {
+        im.truth.count = 1;
+        im.truth.targets[0].targetId = 5;
+        im.truth.targets[0].pose.positionM = Eigen::Vector3d(0, 0, 0.3 + 0.001 * i);
+      }
+      sc.images.push_back(std::move(im));
+    }
+    std::string error;
+    source_ = MemorySource::create(std::move(sc), &error);
+    ASSERT_NE(source_, nullptr) << error;
+    ASSERT_EQ(source_->start(), 0);
+
+    CameraModel camera = CameraModel::fromVerticalFov(kWidth, kHeight, 60);
+    auto target = std::make_unique<ScriptedTarget>(5);
+    target_ = target.get();
+    target_->answer = goodObservation();
+    std::vector<std::unique_ptr<TargetTracker>> targets;
+    targets.push_back(std::move(target));
+    tracker_ = Tracker::create(camera, std::move(targets), &error);
+    ASSERT_NE(tracker_, nullptr) << error;
+
+    publisher_ = std::make_unique<Publisher>(bus_, PublisherChannels{}, 3);
+    PipelineOptions options;
+    options.cameraId = 3;
+    options.maxReprojectionPx = 1.0;
+    dut_ = std::make_unique<Pipeline>(*source_, *tracker_, *publisher_, options);
+  }
+
+  std::vector<lcmt_pose> poses() const {
+    std::vector<lcmt_pose> out;
+    for (const auto& m : bus_.messages()) {
+      if (m.channel != "EDGETRACK_POSE") continue;
+      lcmt_pose p;
+      EXPECT_GE(p.decode(m.data.data(), 0, static_cast<int>(m.data.size())), 0);
+      out.push_back(p);
+    }
+    return out;
+  }
+
+  lcmt_status lastStatus() const {
+    lcmt_status s;
+    for (const auto& m : bus_.messages()) {
+      if (m.channel == "EDGETRACK_STATUS")
+        s.decode(m.data.data(), 0, static_cast<int>(m.data.size()));
+    }
+    return s;
+  }
+
+  RecordingBus bus_;
+  std::unique_ptr<MemorySource> source_;
+  std::unique_ptr<Tracker> tracker_;
+  std::unique_ptr<Publisher> publisher_;
+  ScriptedTarget* target_ = nullptr;
+  std::unique_ptr<Pipeline> dut_;
+};
+
+TEST_F(PipelineTest, PublishesTruthThenPoseWithEveryFieldCopied) {
+  build(1);
+  ASSERT_EQ(dut_->step(0), 0);
+  ASSERT_EQ(bus_.messages().size(), 2u);
+  EXPECT_EQ(bus_.messages()[0].channel, "EDGETRACK_TRUTH");
+  EXPECT_EQ(bus_.messages()[1].channel, "EDGETRACK_POSE");
+  const lcmt_pose p = poses().at(0);
+  EXPECT_EQ(p.sequence, 0);
+  EXPECT_EQ(p.camera_id, 3);
+  EXPECT_EQ(p.target_id, 5);
+  EXPECT_EQ(p.target_kind, lcmt_pose::KIND_CHECKERBOARD);
+  EXPECT_DOUBLE_EQ(p.position_m[0], 0.01);
+  EXPECT_DOUBLE_EQ(p.position_m[1], -0.02);
+  EXPECT_DOUBLE_EQ(p.position_m[2], 0.3);
+  EXPECT_NEAR(p.orientation_wxyz[0], std::cos(0.1), 1e-12);
+  EXPECT_NEAR(p.orientation_wxyz[1], std::sin(0.1), 1e-12);
+  EXPECT_EQ(p.corner_count, 54);
+  EXPECT_TRUE(p.flags & lcmt_pose::FLAG_FOUND);
+  EXPECT_FALSE(p.covariance_valid);
+  EXPECT_GE(p.publish_utime, p.available_utime);
+  EXPECT_GT(p.publish_wall_utime, 0);
+  lcmt_truth t;
+  ASSERT_GE(
+      t.decode(bus_.messages()[0].data.data(), 0, static_cast<int>(bus_.messages()[0].data.size())),
+      0);
+  EXPECT_EQ(t.sequence, 0);
+  EXPECT_EQ(t.target_id, 5);
+  EXPECT_DOUBLE_EQ(t.position_m[2], 0.3);
+}
+
+TEST_F(PipelineTest, NoTruthChannelTrafficForRealCameras) {
+  build(1, kWidth, false);
+  ASSERT_EQ(dut_->step(0), 0);
+  ASSERT_EQ(bus_.messages().size(), 1u);
+  EXPECT_EQ(bus_.messages()[0].channel, "EDGETRACK_POSE");
+}
+
+TEST_F(PipelineTest, TargetNotFoundPublishesNoPose) {
+  build(1);
+  target_->answer.found = false;
+  ASSERT_EQ(dut_->step(0), 0);
+  EXPECT_TRUE(poses().empty());
+}
+
+TEST_F(PipelineTest, NeverPublishesANonFinitePose) {
+  build(1);
+  target_->answer.pose.positionM.x() = std::numeric_limits<double>::quiet_NaN();
+  ASSERT_EQ(dut_->step(0), 0);
+  EXPECT_TRUE(poses().empty());
+}
+
+TEST_F(PipelineTest, NeverPublishesAPoseBehindTheCamera) {
+  build(1);
+  target_->answer.pose.positionM.z() = -0.3;
+  ASSERT_EQ(dut_->step(0), 0);
+  EXPECT_TRUE(poses().empty());
+}
+
+TEST_F(PipelineTest, NeverPublishesANonUnitQuaternion) {
+  build(1);
+  target_->answer.pose.orientation = Eigen::Quaterniond(2, 0, 0, 0);
+  ASSERT_EQ(dut_->step(0), 0);
+  EXPECT_TRUE(poses().empty());
+}
+
+TEST_F(PipelineTest, WithholdsPosesAboveTheReprojectionLimit) {
+  build(1);
+  target_->answer.reprojectionErrorPx = 1.5;
+  ASSERT_EQ(dut_->step(0), 0);
+  EXPECT_TRUE(poses().empty());
+}
+
+TEST_F(PipelineTest, QuaternionOnTheWireHasNonNegativeW) {
+  build(1);
+  const Eigen::Quaterniond q = target_->answer.pose.orientation;
+  target_->answer.pose.orientation = Eigen::Quaterniond(-q.w(), -q.x(), -q.y(), -q.z());
+  ASSERT_EQ(dut_->step(0), 0);
+  const lcmt_pose p = poses().at(0);
+  EXPECT_GT(p.orientation_wxyz[0], 0);
+  EXPECT_NEAR(p.orientation_wxyz[1], std::sin(0.1), 1e-12);
+}
+
+TEST_F(PipelineTest, CalibrationMismatchPublishesNoPoseAndSaysSo) {
+  build(1, kWidth * 2);
+  ASSERT_EQ(dut_->step(0), 0);
+  EXPECT_TRUE(poses().empty());
+  dut_->publishStatusIfDue(0, true);
+  EXPECT_EQ(lastStatus().state, lcmt_status::STATE_CALIBRATION_MISMATCH);
+}
+
+TEST_F(PipelineTest, StatusCountsFramesPosesAndFoundRate) {
+  build(4);
+  for (int i = 0; i < 4; ++i) {
+    target_->answer.found = i % 2 == 0;
+    ASSERT_EQ(dut_->step(0), 0);
+  }
+  dut_->publishStatusIfDue(0, true);
+  const lcmt_status s = lastStatus();
+  EXPECT_EQ(s.state, lcmt_status::STATE_RUNNING);
+  EXPECT_EQ(s.camera_id, 3);
+  EXPECT_EQ(s.frames_received, 4);
+  EXPECT_EQ(s.poses_published, 2);
+  EXPECT_EQ(s.latency_count, 2);
+  EXPECT_GE(s.latency_max_us, s.latency_p50_us);
+  EXPECT_EQ(s.num_targets, 1);
+  EXPECT_EQ(s.target_id[0], 5);
+  EXPECT_DOUBLE_EQ(s.target_found_rate[0], 0.5);
+}
+
+TEST_F(PipelineTest, StatusWaitsForItsPeriod) {
+  build(1);
+  bus_.clear();
+  dut_->publishStatusIfDue(0);
+  EXPECT_EQ(bus_.messages().size(), 0u);
+}
+
+TEST_F(PipelineTest, EndOfStreamIsReported) {
+  build(1);
+  ASSERT_EQ(dut_->step(0), 0);
+  EXPECT_EQ(dut_->step(0), -EPIPE);
+}
+
+TEST_F(PipelineTest, FailedPublishIsNotCounted) {
+  build(1);
+  bus_.setFailure(-ENOBUFS);
+  ASSERT_EQ(dut_->step(0), 0);
+  EXPECT_EQ(dut_->posesPublished(), 0u);
+}
+
+}  // namespace
+}  // namespace edgetrack

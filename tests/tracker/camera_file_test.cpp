@@ -1,0 +1,231 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tests of loading and saving camera YAML files in OpenCV's calibration layout.
+#include "tracker/camera_file.h"
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+namespace edgetrack {
+namespace {
+
+// The pieces of an OpenCV calibration file a case may replace.
+struct YamlParts {
+  std::string width = "image_width: 640\n";
+  std::string height = "image_height: 480\n";
+  std::string cameraMatrix =
+      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ 500., 0., 319.5, 0., 510., 239.5, 0., 0., 1. ]\n";
+  std::string distortion =
+      "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n"
+      "   data: [ -0.1, 0.01, 0.001, -0.002, 0.003 ]\n";
+  std::string extra = "avg_reprojection_error: 0.21\n";
+};
+
+class CameraFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("edgetrack_camera_file_test_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  std::string write(const std::string& name, const std::string& text) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path) << text;
+    return path;
+  }
+  std::string writeYaml(const YamlParts& p) {
+    return write("camera.yaml", "%YAML:1.0\n---\ncalibration_time: \"today\"\nnframes: 20\n" +
+                                    p.width + p.height + "board_width: 9\nboard_height: 6\n" +
+                                    p.cameraMatrix + p.distortion + p.extra);
+  }
+  // Loads and expects failure; returns the message.
+  std::string loadError(const std::string& path) {
+    std::string error;
+    EXPECT_FALSE(loadCameraFile(path, &error).has_value());
+    EXPECT_NE(error.find(path), std::string::npos) << error;
+    return error;
+  }
+
+  std::filesystem::path dir_;
+};
+
+TEST_F(CameraFileTest, LoadsOpenCvSampleLayout) {
+  std::string error;
+  const auto dut_ = loadCameraFile(writeYaml({}), &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->width, 640);
+  EXPECT_EQ(dut_->height, 480);
+  EXPECT_DOUBLE_EQ(dut_->fx, 500);
+  EXPECT_DOUBLE_EQ(dut_->fy, 510);
+  EXPECT_DOUBLE_EQ(dut_->cx, 319.5);
+  EXPECT_DOUBLE_EQ(dut_->cy, 239.5);
+  EXPECT_DOUBLE_EQ(dut_->distortion[0], -0.1);
+  EXPECT_DOUBLE_EQ(dut_->distortion[4], 0.003);
+}
+
+TEST_F(CameraFileTest, RoundTripsThroughSave) {
+  CameraModel model = CameraModel::fromVerticalFov(1920, 1080, 60.0);
+  model.fx += 1.25;
+  model.cx = 955.125;
+  model.distortion = {-0.12, 0.034, 0.0005, -0.0007, -0.01};
+  const std::string path = (dir_ / "saved.yaml").string();
+  std::string error;
+  ASSERT_TRUE(saveCameraFile(path, model, 0.187, &error)) << error;
+  const auto dut_ = loadCameraFile(path, &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->width, model.width);
+  EXPECT_EQ(dut_->height, model.height);
+  EXPECT_DOUBLE_EQ(dut_->fx, model.fx);
+  EXPECT_DOUBLE_EQ(dut_->fy, model.fy);
+  EXPECT_DOUBLE_EQ(dut_->cx, model.cx);
+  EXPECT_DOUBLE_EQ(dut_->cy, model.cy);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(dut_->distortion[i], model.distortion[i]);
+}
+
+TEST_F(CameraFileTest, AcceptsDistortionVectorShapes) {
+  YamlParts p;
+  p.distortion =
+      "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 4\n   dt: d\n"
+      "   data: [ -0.1, 0.01, 0.001, -0.002 ]\n";
+  std::string error;
+  auto dut_ = loadCameraFile(writeYaml(p), &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_DOUBLE_EQ(dut_->distortion[3], -0.002);
+  EXPECT_DOUBLE_EQ(dut_->distortion[4], 0.0);  // missing k3
+
+  p.distortion =
+      "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: f\n"
+      "   data: [ -0.5, 0.25, 0., 0., 0.125 ]\n";
+  dut_ = loadCameraFile(writeYaml(p), &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_DOUBLE_EQ(dut_->distortion[4], 0.125);
+
+  p.distortion =
+      "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 8\n   dt: d\n"
+      "   data: [ -0.1, 0.01, 0.001, -0.002, 0.003, 0., 0., 0. ]\n";
+  dut_ = loadCameraFile(writeYaml(p), &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_DOUBLE_EQ(dut_->distortion[4], 0.003);
+}
+
+TEST_F(CameraFileTest, RefusesRationalModelCoefficients) {
+  YamlParts p;
+  p.distortion =
+      "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 8\n   dt: d\n"
+      "   data: [ -0.1, 0.01, 0.001, -0.002, 0.003, 0.2, 0., 0. ]\n";
+  const std::string e = loadError(writeYaml(p));
+  EXPECT_NE(e.find("distortion_coefficients: coefficient 5"), std::string::npos) << e;
+}
+
+TEST_F(CameraFileTest, RefusesMissingFile) {
+  const std::string e = loadError((dir_ / "nope.yaml").string());
+  EXPECT_NE(e.find("no such file"), std::string::npos) << e;
+}
+
+TEST_F(CameraFileTest, RefusesNonYaml) {
+  const std::string e = loadError(write("camera.yaml", "{{{ this: is [not yaml\n\x01\x02"));
+  EXPECT_NE(e.find("camera.yaml"), std::string::npos) << e;
+}
+
+TEST_F(CameraFileTest, RefusesEmptyFile) { loadError(write("camera.yaml", "")); }
+
+TEST_F(CameraFileTest, RefusesNegativeFocalLengthWithExactMessage) {
+  YamlParts p;
+  p.cameraMatrix =
+      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ -3., 0., 319.5, 0., 510., 239.5, 0., 0., 1. ]\n";
+  const std::string path = writeYaml(p);
+  EXPECT_EQ(loadError(path), path + ": camera_matrix: fx must be > 0, got -3");
+}
+
+TEST_F(CameraFileTest, RefusesWrongMatrixSize) {
+  YamlParts p;
+  p.cameraMatrix =
+      "camera_matrix: !!opencv-matrix\n   rows: 2\n   cols: 3\n   dt: d\n"
+      "   data: [ 500., 0., 319.5, 0., 510., 239.5 ]\n";
+  const std::string e = loadError(writeYaml(p));
+  EXPECT_NE(e.find("camera_matrix: must be 3x3, got 2x3"), std::string::npos) << e;
+}
+
+TEST_F(CameraFileTest, RefusesNan) {
+  YamlParts p;
+  p.cameraMatrix =
+      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ 500., 0., .Nan, 0., 510., 239.5, 0., 0., 1. ]\n";
+  const std::string e = loadError(writeYaml(p));
+  EXPECT_NE(e.find("camera_matrix: element (0, 2) must be finite"), std::string::npos) << e;
+}
+
+TEST_F(CameraFileTest, RefusesNanDistortion) {
+  YamlParts p;
+  p.distortion =
+      "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n"
+      "   data: [ -0.1, .Nan, 0.001, -0.002, 0.003 ]\n";
+  const std::string e = loadError(writeYaml(p));
+  EXPECT_NE(e.find("distortion_coefficients: element (1, 0) must be finite"), std::string::npos)
+      << e;
+}
+
+TEST_F(CameraFileTest, RefusesWrongDistortionSize) {
+  YamlParts p;
+  p.distortion =
+      "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 3\n   dt: d\n"
+      "   data: [ -0.1, 0.01, 0.001 ]\n";
+  const std::string e = loadError(writeYaml(p));
+  EXPECT_NE(e.find("distortion_coefficients: must be a vector"), std::string::npos) << e;
+}
+
+TEST_F(CameraFileTest, RefusesMissingKeys) {
+  YamlParts p;
+  p.cameraMatrix.clear();
+  EXPECT_NE(loadError(writeYaml(p)).find("camera_matrix: missing"), std::string::npos);
+  p = {};
+  p.distortion.clear();
+  EXPECT_NE(loadError(writeYaml(p)).find("distortion_coefficients: missing"), std::string::npos);
+  p = {};
+  p.width.clear();
+  EXPECT_NE(loadError(writeYaml(p)).find("image_width: missing"), std::string::npos);
+  p = {};
+  p.height = "image_height: 480.5\n";
+  EXPECT_NE(loadError(writeYaml(p)).find("image_height: must be an integer"), std::string::npos);
+}
+
+TEST_F(CameraFileTest, RefusesMatrixThatIsNotAnOpenCvMatrix) {
+  YamlParts p;
+  p.cameraMatrix = "camera_matrix: [ 500., 0., 319.5, 0., 510., 239.5, 0., 0., 1. ]\n";
+  const std::string e = loadError(writeYaml(p));
+  EXPECT_NE(e.find("camera_matrix"), std::string::npos) << e;
+}
+
+TEST_F(CameraFileTest, RefusesSkewAndPrincipalPointOutsideImage) {
+  YamlParts p;
+  p.cameraMatrix =
+      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ 500., 2., 319.5, 0., 510., 239.5, 0., 0., 1. ]\n";
+  EXPECT_NE(loadError(writeYaml(p)).find("camera_matrix: skew"), std::string::npos);
+  p.cameraMatrix =
+      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ 500., 0., 719.5, 0., 510., 239.5, 0., 0., 1. ]\n";
+  EXPECT_NE(loadError(writeYaml(p)).find("cx must lie inside the image"), std::string::npos);
+}
+
+TEST_F(CameraFileTest, SaveRefusesInvalidModelAndUnwritablePath) {
+  CameraModel model = CameraModel::fromVerticalFov(640, 480, 60.0);
+  std::string error;
+  EXPECT_FALSE(saveCameraFile((dir_ / "missing_dir" / "c.yaml").string(), model, 0.1, &error));
+  EXPECT_NE(error.find("missing_dir"), std::string::npos) << error;
+  model.fx = -1;
+  error.clear();
+  EXPECT_FALSE(saveCameraFile((dir_ / "c.yaml").string(), model, 0.1, &error));
+  EXPECT_NE(error.find("fx"), std::string::npos) << error;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "c.yaml"));
+}
+
+}  // namespace
+}  // namespace edgetrack

@@ -1,0 +1,335 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tests of checkerboard detection, corner ordering and pose accuracy on rendered images.
+#include "tracker/checkerboard_tracker.h"
+
+#include <malloc.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "board_image.h"
+
+namespace edgetrack {
+namespace {
+
+using test::boardPoseFacing;
+using test::renderBoard;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+// Accuracy the brief asks of a 9x6, 5 mm board at 0.3 m on the prototype camera.
+constexpr double kMaxPositionErrorM = 0.5e-3;
+constexpr double kMaxAngleErrorDeg = 0.1;
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;  // timings mean nothing there
+#else
+constexpr bool kSanitized = false;
+#endif
+
+// findChessboardCorners allocates image-sized buffers on every call. With glibc's default
+// (dynamic) mmap threshold those come from fresh mmaps and page faults cost 80-170 ms per 1080p
+// frame instead of ~7 ms; keeping them on the heap is what the daemon must do too (see the
+// report). Process-wide, so only the timing tests call it.
+void keepLargeAllocationsOnTheHeap() {
+  if (kSanitized) return;  // the sanitizer's allocator ignores mallopt
+  ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 32 << 20), 1);
+  ASSERT_EQ(mallopt(M_TRIM_THRESHOLD, 256 << 20), 1);
+}
+
+class CheckerboardTrackerTest : public ::testing::Test {
+ protected:
+  void SetUp() override { dut_ = make({}); }
+
+  std::unique_ptr<CheckerboardTracker> make(const CheckerboardOptions& options) {
+    std::string error;
+    auto tracker = CheckerboardTracker::create(7, board_, options, &error);
+    EXPECT_NE(tracker, nullptr) << error;
+    return tracker;
+  }
+
+  TargetObservation track(const cv::Mat& image, const CameraModel& camera) {
+    TargetObservation o;
+    o.found = true;  // process() must overwrite every field
+    o.flags = 0xffff;
+    dut_->process(image, camera, o);
+    return o;
+  }
+  TargetObservation track(const cv::Mat& image) { return track(image, camera_); }
+
+  struct Errors {
+    double positionM;
+    double angleDeg;
+  };
+  static Errors errors(const TargetObservation& o, const Pose& truth) {
+    return {(o.pose.positionM - truth.positionM).norm(),
+            rotationAngleBetween(o.pose.orientation, truth.orientation) / kDeg};
+  }
+
+  // Renders, tracks and checks the pose against the truth; returns the errors.
+  Errors expectAccurate(const Pose& truth, const char* what, const CameraModel& camera) {
+    const cv::Mat image = renderBoard(board_, truth, camera);
+    const TargetObservation o = track(image, camera);
+    EXPECT_TRUE(o.found) << what << " flags " << o.flags;
+    if (!o.found) return {1e9, 1e9};
+    const Errors e = errors(o, truth);
+    EXPECT_LT(e.positionM, kMaxPositionErrorM) << what;
+    EXPECT_LT(e.angleDeg, kMaxAngleErrorDeg) << what;
+    EXPECT_NE(o.flags & obsflags::kFound, 0u);
+    EXPECT_EQ(o.flags & obsflags::kHighReprojection, 0u);
+    EXPECT_EQ(o.cornerCount, 54);
+    EXPECT_EQ(o.targetId, 7);
+    EXPECT_EQ(o.kind, TargetKind::kCheckerboard);
+    std::printf(
+        "[  figures ] %-28s position error %.3f mm, angle error %.4f deg, rms %.3f px, "
+        "%.1f ms\n",
+        what, e.positionM * 1e3, e.angleDeg, o.reprojectionErrorPx, o.processingUs / 1e3);
+    return e;
+  }
+  Errors expectAccurate(const Pose& truth, const char* what) {
+    return expectAccurate(truth, what, camera_);
+  }
+
+  const BoardSpec board_{9, 6, 0.005};
+  const CameraModel camera_ = CameraModel::fromVerticalFov(1920, 1080, 60.0);
+  std::unique_ptr<CheckerboardTracker> dut_;
+};
+
+TEST_F(CheckerboardTrackerTest, CreateRefusesInvalidBoardOrOptions) {
+  std::string error;
+  EXPECT_EQ(CheckerboardTracker::create(1, BoardSpec{8, 6, 0.01}, {}, &error), nullptr);
+  EXPECT_NE(error.find("180 degrees"), std::string::npos) << error;
+  CheckerboardOptions options;
+  options.maxReprojectionErrorPx = -1;
+  EXPECT_EQ(CheckerboardTracker::create(1, board_, options, &error), nullptr);
+  EXPECT_NE(error.find("maxReprojectionErrorPx"), std::string::npos) << error;
+  ASSERT_NE(dut_, nullptr);
+  EXPECT_EQ(dut_->id(), 7);
+  EXPECT_EQ(dut_->kind(), TargetKind::kCheckerboard);
+}
+
+TEST_F(CheckerboardTrackerTest, FacingBoardAtThirtyCentimetres) {
+  expectAccurate(boardPoseFacing(board_, 0.3, {}), "facing 0.3 m");
+}
+
+TEST_F(CheckerboardTrackerTest, FacingBoardOffAxis) {
+  Pose truth = boardPoseFacing(board_, 0.3, {});
+  truth.positionM += Eigen::Vector3d(0.06, -0.04, 0);
+  expectAccurate(truth, "facing 0.3 m off axis");
+}
+
+TEST_F(CheckerboardTrackerTest, TiltedThirtyDegrees) {
+  expectAccurate(boardPoseFacing(board_, 0.3, {0, 30 * kDeg, 0}), "pitch 30 deg");
+  expectAccurate(boardPoseFacing(board_, 0.3, {0, -30 * kDeg, 0}), "pitch -30 deg");
+  expectAccurate(boardPoseFacing(board_, 0.3, {0, 0, 30 * kDeg}), "yaw 30 deg");
+  expectAccurate(boardPoseFacing(board_, 0.3, {0, 0, -30 * kDeg}), "yaw -30 deg");
+  expectAccurate(boardPoseFacing(board_, 0.3, {40 * kDeg, 30 * kDeg, 0}), "roll 40 pitch 30 deg");
+}
+
+TEST_F(CheckerboardTrackerTest, CornersAreSubPixelAndCanonical) {
+  const Pose truth = boardPoseFacing(board_, 0.3, {20 * kDeg, 10 * kDeg, -15 * kDeg});
+  const TargetObservation o = track(renderBoard(board_, truth, camera_));
+  ASSERT_TRUE(o.found);
+  double rvec[3];
+  double tvec[3];
+  truth.toRvecTvec(rvec, tvec);
+  const cv::Matx33d k(camera_.fx, 0, camera_.cx, 0, camera_.fy, camera_.cy, 0, 0, 1);
+  std::vector<cv::Point2f> expected;
+  cv::projectPoints(board_.objectPoints(), cv::Vec3d(rvec), cv::Vec3d(tvec), k, cv::noArray(),
+                    expected);
+  const auto& corners = dut_->corners();
+  ASSERT_EQ(corners.size(), expected.size());
+  double sum = 0;
+  double worst = 0;
+  for (std::size_t i = 0; i < corners.size(); ++i) {
+    const double d = cv::norm(corners[i] - expected[i]);
+    sum += d;
+    worst = std::max(worst, d);
+  }
+  const double mean = sum / static_cast<double>(corners.size());
+  std::printf("[  figures ] corner error mean %.3f px, worst %.3f px\n", mean, worst);
+  EXPECT_LT(mean, 0.15);
+  EXPECT_LT(worst, 0.4);
+}
+
+TEST_F(CheckerboardTrackerTest, OriginStableThroughFullRoll) {
+  for (double pitchDeg : {0.0, 30.0}) {
+    double worstPosition = 0;
+    double worstAngle = 0;
+    for (int rollDeg = 0; rollDeg < 360; rollDeg += 10) {
+      const Pose truth = boardPoseFacing(board_, 0.3, {rollDeg * kDeg, pitchDeg * kDeg, 0});
+      const TargetObservation o = track(renderBoard(board_, truth, camera_));
+      ASSERT_TRUE(o.found) << "roll " << rollDeg << " pitch " << pitchDeg;
+      const Errors e = errors(o, truth);
+      // A 180-degree flip would move the origin to the far corner, 45 mm away.
+      EXPECT_LT(e.positionM, kMaxPositionErrorM) << "roll " << rollDeg << " pitch " << pitchDeg;
+      EXPECT_LT(e.angleDeg, kMaxAngleErrorDeg) << "roll " << rollDeg << " pitch " << pitchDeg;
+      worstPosition = std::max(worstPosition, e.positionM);
+      worstAngle = std::max(worstAngle, e.angleDeg);
+    }
+    std::printf(
+        "[  figures ] roll sweep at pitch %2.0f deg: worst position %.3f mm, worst angle "
+        "%.4f deg\n",
+        pitchDeg, worstPosition * 1e3, worstAngle);
+  }
+}
+
+TEST_F(CheckerboardTrackerTest, UsesTheCameraDistortion) {
+  CameraModel camera = camera_;
+  camera.distortion = {-0.25, 0.08, 0.0005, -0.0003, 0.0};
+  Pose truth = boardPoseFacing(board_, 0.3, {15 * kDeg, 20 * kDeg, 0});
+  truth.positionM += Eigen::Vector3d(0.08, 0.05, 0);  // towards the corner, where distortion bites
+  expectAccurate(truth, "distorted camera", camera);
+  // Without the distortion the same image gives a measurably worse pose or a refusal.
+  const TargetObservation o = track(renderBoard(board_, truth, camera), camera_);
+  if (o.found) {
+    EXPECT_GT(errors(o, truth).positionM, kMaxPositionErrorM);
+  }
+}
+
+TEST_F(CheckerboardTrackerTest, FindsSmallFarBoardWithoutFastCheck) {
+  // Squares of 7.8 px: below what FAST_CHECK accepts (~12 px), within the full search's reach.
+  CheckerboardOptions options;
+  options.fastCheck = false;
+  dut_ = make(options);
+  const Pose truth = boardPoseFacing(board_, 0.6, {0, 0, 20 * kDeg});
+  const TargetObservation o = track(renderBoard(board_, truth, camera_));
+  ASSERT_TRUE(o.found);
+  const Errors e = errors(o, truth);
+  std::printf(
+      "[  figures ] 0.6 m, yaw 20 deg, no fast check: position error %.3f mm, angle error "
+      "%.4f deg, %.1f ms\n",
+      e.positionM * 1e3, e.angleDeg, o.processingUs / 1e3);
+  EXPECT_LT(e.positionM, 4 * kMaxPositionErrorM);  // error grows with distance squared
+  EXPECT_LT(e.angleDeg, 4 * kMaxAngleErrorDeg);
+}
+
+TEST_F(CheckerboardTrackerTest, ReportsCovariance) {
+  const Pose truth = boardPoseFacing(board_, 0.3, {0, 20 * kDeg, 0});
+  const TargetObservation o = track(renderBoard(board_, truth, camera_));
+  ASSERT_TRUE(o.found);
+  ASSERT_TRUE(o.covarianceValid);
+  for (int r = 0; r < 6; ++r) {
+    EXPECT_GT(o.covariance[r * 6 + r], 0) << r;
+    for (int c = 0; c < 6; ++c) EXPECT_DOUBLE_EQ(o.covariance[r * 6 + c], o.covariance[c * 6 + r]);
+  }
+  // Depth is the least certain translation for a small board, and all are sub-millimetre.
+  const double sx = std::sqrt(o.covariance[0]);
+  const double sz = std::sqrt(o.covariance[14]);
+  EXPECT_GT(sz, sx);
+  EXPECT_LT(sz, 1e-3);
+  std::printf("[  figures ] sigma x %.4f mm, y %.4f mm, z %.4f mm, rot %.4f %.4f %.4f deg\n",
+              sx * 1e3, std::sqrt(o.covariance[7]) * 1e3, sz * 1e3,
+              std::sqrt(o.covariance[21]) / kDeg, std::sqrt(o.covariance[28]) / kDeg,
+              std::sqrt(o.covariance[35]) / kDeg);
+}
+
+TEST_F(CheckerboardTrackerTest, RefusesPoseAboveReprojectionThreshold) {
+  CheckerboardOptions options;
+  options.maxReprojectionErrorPx = 1e-4;
+  dut_ = make(options);
+  const TargetObservation o = track(renderBoard(board_, boardPoseFacing(board_, 0.3, {}), camera_));
+  EXPECT_FALSE(o.found);
+  EXPECT_NE(o.flags & obsflags::kHighReprojection, 0u);
+  EXPECT_EQ(o.flags & obsflags::kFound, 0u);
+  EXPECT_GT(o.reprojectionErrorPx, 1e-4);
+}
+
+TEST_F(CheckerboardTrackerTest, RefusesToGuessWhenColourContrastIsTooLow) {
+  CheckerboardOptions options;
+  options.minColourContrast = 60;
+  dut_ = make(options);
+  test::BoardImageOptions faint;
+  faint.black = 100;
+  faint.white = 140;
+  const Pose truth = boardPoseFacing(board_, 0.3, {});
+  EXPECT_FALSE(track(renderBoard(board_, truth, camera_, faint)).found);
+  // The same faint board passes with the default threshold, so the refusal above is the colour
+  // test's, not the detector's.
+  dut_ = make({});
+  EXPECT_TRUE(track(renderBoard(board_, truth, camera_, faint)).found);
+}
+
+TEST_F(CheckerboardTrackerTest, NoBoardIsQuicklyNotFound) {
+  cv::Mat image(camera_.height, camera_.width, CV_8UC1, cv::Scalar(120));
+  cv::rectangle(image, {400, 300, 500, 300}, cv::Scalar(200), cv::FILLED);
+  cv::circle(image, {1400, 600}, 150, cv::Scalar(40), cv::FILLED);
+  keepLargeAllocationsOnTheHeap();
+  // The first call in a process pays OpenCV's one-time initialisation; time the steady state,
+  // best of three so that a busy build machine does not fail the test.
+  EXPECT_FALSE(track(image).found);
+  double bestUs = 1e12;
+  for (int i = 0; i < 3; ++i) {
+    const TargetObservation o = track(image);
+    EXPECT_FALSE(o.found);
+    EXPECT_EQ(o.flags & obsflags::kFound, 0u);
+    bestUs = std::min(bestUs, o.processingUs);
+  }
+  std::printf("[  figures ] no board: %.1f ms\n", bestUs / 1e3);
+  // FAST_CHECK keeps this to milliseconds; without it OpenCV takes ~150 ms here.
+  if (!kSanitized) {
+    EXPECT_LT(bestUs, 60e3);
+  }
+}
+
+TEST_F(CheckerboardTrackerTest, SteadyStateTimePerFrame) {
+  keepLargeAllocationsOnTheHeap();
+  const cv::Mat image = renderBoard(board_, boardPoseFacing(board_, 0.3, {0.3, 0.4, 0.2}), camera_);
+  EXPECT_TRUE(track(image).found);
+  double bestUs = 1e12;
+  double sumUs = 0;
+  constexpr int kFrames = 10;
+  for (int i = 0; i < kFrames; ++i) {
+    const TargetObservation o = track(image);
+    EXPECT_TRUE(o.found);
+    bestUs = std::min(bestUs, o.processingUs);
+    sumUs += o.processingUs;
+  }
+  std::printf("[  figures ] board found, 1080p: best %.1f ms, mean %.1f ms\n", bestUs / 1e3,
+              sumUs / kFrames / 1e3);
+  if (!kSanitized) {
+    EXPECT_LT(bestUs, 60e3);
+  }
+}
+
+TEST_F(CheckerboardTrackerTest, DegenerateImagesAreNotFound) {
+  const cv::Mat black(camera_.height, camera_.width, CV_8UC1, cv::Scalar(0));
+  const cv::Mat white(camera_.height, camera_.width, CV_8UC1, cv::Scalar(255));
+  cv::Mat noise(camera_.height, camera_.width, CV_8UC1);
+  cv::RNG rng(42);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  for (const cv::Mat* image : {&black, &white, static_cast<const cv::Mat*>(&noise)}) {
+    const TargetObservation o = track(*image);
+    EXPECT_FALSE(o.found);
+    EXPECT_EQ(o.flags, 0u);
+    EXPECT_FALSE(o.covarianceValid);
+  }
+  EXPECT_FALSE(track(cv::Mat()).found);
+  // Wrong pixel type: refused, not thrown.
+  const cv::Mat rgb = cv::Mat::zeros(camera_.height, camera_.width, CV_8UC3);
+  EXPECT_FALSE(track(rgb).found);
+}
+
+TEST_F(CheckerboardTrackerTest, BoardCutByTheImageEdgeIsNotFound) {
+  Pose truth = boardPoseFacing(board_, 0.3, {});
+  // The board's centre on the right edge of the image.
+  truth.positionM.x() += (camera_.width - 1 - camera_.cx) / camera_.fx * 0.3;
+  const TargetObservation o = track(renderBoard(board_, truth, camera_));
+  EXPECT_FALSE(o.found);
+}
+
+TEST_F(CheckerboardTrackerTest, ImageSizeDifferentFromCameraIsFlagged) {
+  const cv::Mat image = renderBoard(board_, boardPoseFacing(board_, 0.3, {}), camera_);
+  const CameraModel other = CameraModel::fromVerticalFov(1280, 720, 60.0);
+  const TargetObservation o = track(image, other);
+  EXPECT_FALSE(o.found);
+  EXPECT_NE(o.flags & obsflags::kCalibrationMismatch, 0u);
+}
+
+}  // namespace
+}  // namespace edgetrack

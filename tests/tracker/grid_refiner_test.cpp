@@ -1,0 +1,155 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tests of the grid-line corner refiner on frames from the synthetic camera.
+#include "tracker/grid_refiner.h"
+
+#include <numbers>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include <opencv2/imgproc.hpp>
+
+#include "sim_source/renderer.h"
+
+namespace edgetrack {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr int kNx = 9;
+constexpr int kNy = 6;
+
+class GridRefinerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    camera_ = CameraModel::fromVerticalFov(1920, 1080, 60);
+    std::string error;
+    renderer_ = Renderer::create(camera_, &error);
+    ASSERT_NE(renderer_, nullptr) << error;
+    image_.create(camera_.height, camera_.width, CV_8UC1);
+  }
+
+  // Renders the default board with its centre at `distanceM` and returns the true inner corners.
+  std::vector<cv::Point2f> render(double distanceM, const RollPitchYaw& angles) {
+    Scene scene;
+    scene.count = 1;
+    scene.targets[0].id = 1;
+    Pose pose;
+    pose.orientation = orientationFromRollPitchYaw(angles);
+    pose.positionM = Eigen::Vector3d(0.004, -0.003, distanceM) -
+                     pose.orientation * checkerboardCentreM(scene.targets[0].board);
+    scene.targets[0].pose = pose;
+    EXPECT_EQ(renderer_->render(scene, PixelFormat::kGray8, image_.data, camera_.width), 0);
+    std::vector<cv::Point2f> truth;
+    for (int j = 0; j < kNy; ++j) {
+      for (int i = 0; i < kNx; ++i) {
+        const Eigen::Vector3d c = pose.isometry() * Eigen::Vector3d(i * 0.005, j * 0.005, 0);
+        truth.emplace_back(static_cast<float>(camera_.fx * c.x() / c.z() + camera_.cx),
+                           static_cast<float>(camera_.fy * c.y() / c.z() + camera_.cy));
+      }
+    }
+    return truth;
+  }
+
+  static std::vector<cv::Point2f> perturbed(const std::vector<cv::Point2f>& in, double sigmaPx) {
+    std::mt19937 rng(7);
+    std::normal_distribution<float> noise(0.0f, static_cast<float>(sigmaPx));
+    std::vector<cv::Point2f> out = in;
+    for (cv::Point2f& p : out) p += cv::Point2f(noise(rng), noise(rng));
+    return out;
+  }
+
+  static double rmsError(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b) {
+    double s = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) s += std::pow(cv::norm(a[k] - b[k]), 2);
+    return std::sqrt(s / a.size());
+  }
+
+  CameraModel camera_;
+  std::unique_ptr<Renderer> renderer_;
+  cv::Mat image_;
+  GridRefiner dut_{kNx, kNy};
+};
+
+TEST_F(GridRefinerTest, RecoversCornersFromNoisyStartFacingTheCamera) {
+  const auto truth = render(0.3, {0, 0, 0});
+  auto corners = perturbed(truth, 0.1);
+  GridRefinerReport report;
+  ASSERT_TRUE(dut_.refine(image_, camera_, corners, &report));
+  EXPECT_EQ(report.linesFitted, kNx + kNy);
+  EXPECT_LT(rmsError(corners, truth), 0.01) << "start " << rmsError(perturbed(truth, 0.1), truth);
+}
+
+TEST_F(GridRefinerTest, RecoversCornersOfATiltedRolledBoard) {
+  for (const RollPitchYaw& a :
+       {RollPitchYaw{150 * kDeg, 25 * kDeg, -20 * kDeg},
+        RollPitchYaw{-70 * kDeg, -28 * kDeg, 10 * kDeg}, RollPitchYaw{45 * kDeg, 0, 55 * kDeg}}) {
+    const auto truth = render(0.3, a);
+    auto corners = perturbed(truth, 0.1);
+    ASSERT_TRUE(dut_.refine(image_, camera_, corners)) << a.rollRad << " " << a.pitchRad;
+    EXPECT_LT(rmsError(corners, truth), 0.01);
+  }
+}
+
+TEST_F(GridRefinerTest, WorksOnSmallSquaresFarAway) {
+  // 5 mm squares at 0.75 m are about 6 px across.
+  const auto truth = render(0.75, {10 * kDeg, 10 * kDeg, 0});
+  auto corners = perturbed(truth, 0.1);
+  ASSERT_TRUE(dut_.refine(image_, camera_, corners));
+  EXPECT_LT(rmsError(corners, truth), 0.02);
+}
+
+// The reason the refiner exists: on the same frames it must beat OpenCV's cornerSubPix (the
+// prototype's refinement) by an order of magnitude.
+TEST_F(GridRefinerTest, BeatsCornerSubPixTenfold) {
+  double subPixSum = 0, gridSum = 0;
+  int frames = 0;
+  for (int k = 0; k < 8; ++k) {
+    const RollPitchYaw a{20 * std::sin(k) * kDeg, 25 * std::cos(1.3 * k) * kDeg,
+                         25 * std::sin(0.7 * k) * kDeg};
+    const auto truth = render(0.3, a);
+    auto subPix = perturbed(truth, 0.3);
+    cv::cornerSubPix(image_, subPix, cv::Size(6, 6), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+    auto grid = subPix;
+    ASSERT_TRUE(dut_.refine(image_, camera_, grid)) << k;
+    subPixSum += rmsError(subPix, truth);
+    gridSum += rmsError(grid, truth);
+    ++frames;
+  }
+  std::printf("[  figures ] corner RMS error at 0.3 m over %d frames: cornerSubPix %.4f px, "
+              "grid lines %.4f px\n",
+              frames, subPixSum / frames, gridSum / frames);
+  EXPECT_LT(gridSum, subPixSum / 10);
+}
+
+TEST_F(GridRefinerTest, LeavesCornersAloneWhenTheyAreNotOnTheBoard) {
+  render(0.3, {0, 0, 0});
+  std::vector<cv::Point2f> corners;
+  for (int j = 0; j < kNy; ++j) {
+    for (int i = 0; i < kNx; ++i) corners.emplace_back(100.0f + 15 * i, 100.0f + 15 * j);
+  }
+  const auto before = corners;
+  EXPECT_FALSE(dut_.refine(image_, camera_, corners));
+  EXPECT_EQ(corners, before);
+}
+
+TEST_F(GridRefinerTest, RefusesSquaresTooSmallToMeasure) {
+  const auto truth = render(1.6, {0, 0, 0});  // under 3 px per square
+  auto corners = truth;
+  EXPECT_FALSE(dut_.refine(image_, camera_, corners));
+  EXPECT_EQ(corners, truth);
+}
+
+TEST_F(GridRefinerTest, RefusesWrongSizedInput) {
+  render(0.3, {0, 0, 0});
+  std::vector<cv::Point2f> corners(10);
+  EXPECT_FALSE(dut_.refine(image_, camera_, corners));
+  cv::Mat rgb(image_.rows, image_.cols, CV_8UC3);
+  auto truth = render(0.3, {0, 0, 0});
+  EXPECT_FALSE(dut_.refine(rgb, camera_, truth));
+}
+
+}  // namespace
+}  // namespace edgetrack

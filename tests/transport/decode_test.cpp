@@ -1,0 +1,172 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tests of decode(): good buffers decode, truncated / foreign / corrupted ones are refused.
+#include "transport/decode.h"
+
+#include <gtest/gtest.h>
+
+#include <cerrno>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "tests/transport/sample_messages.h"
+
+namespace edgetrack {
+namespace {
+
+using test::encodeToVector;
+using test::expectSame;
+
+template <typename Message>
+int decodeVector(const std::vector<uint8_t>& bytes, Message* out) {
+  return decode(bytes.data(), bytes.size(), out);
+}
+
+TEST(DecodeTest, GoodBuffersDecode) {
+  lcmt_pose pose{};
+  ASSERT_EQ(decodeVector(encodeToVector(test::samplePose()), &pose), 0);
+  expectSame(test::samplePose(), pose);
+  lcmt_status status{};
+  ASSERT_EQ(decodeVector(encodeToVector(test::sampleStatus()), &status), 0);
+  expectSame(test::sampleStatus(), status);
+  lcmt_truth truth{};
+  ASSERT_EQ(decodeVector(encodeToVector(test::sampleTruth()), &truth), 0);
+  expectSame(test::sampleTruth(), truth);
+}
+
+TEST(DecodeTest, NullPointersAreRejected) {
+  const std::vector<uint8_t> bytes = encodeToVector(test::samplePose());
+  lcmt_pose pose{};
+  EXPECT_EQ(decode(nullptr, bytes.size(), &pose), -EINVAL);
+  EXPECT_EQ(decode(bytes.data(), bytes.size(), static_cast<lcmt_pose*>(nullptr)), -EINVAL);
+}
+
+template <typename Message>
+void expectEveryTruncationRejected(const Message& msg) {
+  const std::vector<uint8_t> bytes = encodeToVector(msg);
+  for (std::size_t n = 0; n < bytes.size(); ++n) {
+    std::vector<uint8_t> cut(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(n));
+    Message out{};
+    ASSERT_EQ(decode(cut.data(), cut.size(), &out), -EMSGSIZE) << "length " << n;
+  }
+}
+
+TEST(DecodeTest, TruncatedPoseIsRejected) { expectEveryTruncationRejected(test::samplePose()); }
+TEST(DecodeTest, TruncatedStatusIsRejected) { expectEveryTruncationRejected(test::sampleStatus()); }
+TEST(DecodeTest, TruncatedTruthIsRejected) { expectEveryTruncationRejected(test::sampleTruth()); }
+
+TEST(DecodeTest, TrailingBytesAreRejected) {
+  std::vector<uint8_t> bytes = encodeToVector(test::samplePose());
+  bytes.push_back(0);
+  lcmt_pose out{};
+  EXPECT_EQ(decodeVector(bytes, &out), -EMSGSIZE);
+}
+
+TEST(DecodeTest, WrongTypeIsRejected) {
+  lcmt_pose pose{};
+  lcmt_status status{};
+  lcmt_truth truth{};
+  EXPECT_LT(decodeVector(encodeToVector(test::sampleTruth()), &pose), 0);
+  EXPECT_LT(decodeVector(encodeToVector(test::samplePose()), &status), 0);
+  EXPECT_LT(decodeVector(encodeToVector(test::sampleStatus()), &truth), 0);
+}
+
+TEST(DecodeTest, ForeignFingerprintOfTheRightSizeIsRejected) {
+  // Right length, another type's fingerprint: only the fingerprint can tell.
+  std::vector<uint8_t> bytes = encodeToVector(test::samplePose());
+  const std::vector<uint8_t> truth = encodeToVector(test::sampleTruth());
+  std::copy(truth.begin(), truth.begin() + 8, bytes.begin());
+  lcmt_pose out{};
+  EXPECT_EQ(decodeVector(bytes, &out), -EBADMSG);
+}
+
+TEST(DecodeTest, CorruptedFingerprintIsRejected) {
+  const std::vector<uint8_t> good = encodeToVector(test::sampleStatus());
+  for (std::size_t i = 0; i < 8; ++i) {
+    std::vector<uint8_t> bytes = good;
+    bytes[i] ^= 0x10;
+    lcmt_status out{};
+    EXPECT_EQ(decodeVector(bytes, &out), -EBADMSG) << "byte " << i;
+  }
+}
+
+TEST(DecodeTest, PoseFieldContractsAreChecked) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<lcmt_pose> bad(8, test::samplePose());
+  bad[0].position_m[1] = nan;
+  bad[1].orientation_wxyz[0] = 2.0;
+  bad[2].orientation_wxyz[3] = std::numeric_limits<double>::infinity();
+  bad[3].covariance_valid = 7;
+  bad[4].covariance[20] = nan;
+  bad[5].target_kind = 0;
+  bad[6].reprojection_error_px = -1.0;
+  bad[7].corner_count = -3;
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    lcmt_pose out{};
+    EXPECT_EQ(decodeVector(encodeToVector(bad[i]), &out), -EDOM) << "case " << i;
+  }
+}
+
+TEST(DecodeTest, UnknownFlagBitsAreAccepted) {
+  lcmt_pose in = test::samplePose();
+  in.flags |= 1 << 20;
+  lcmt_pose out{};
+  EXPECT_EQ(decodeVector(encodeToVector(in), &out), 0);
+}
+
+TEST(DecodeTest, StatusFieldContractsAreChecked) {
+  std::vector<lcmt_status> bad(6, test::sampleStatus());
+  bad[0].state = 0;
+  bad[1].state = lcmt_status::STATE_ERROR + 1;
+  bad[2].num_targets = lcmt_status::MAX_TARGETS + 1;
+  bad[3].target_found_rate[1] = 1.5;
+  bad[4].frame_rate_hz = std::numeric_limits<double>::quiet_NaN();
+  bad[5].frames_dropped = -1;
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    lcmt_status out{};
+    EXPECT_EQ(decodeVector(encodeToVector(bad[i]), &out), -EDOM) << "case " << i;
+  }
+}
+
+TEST(DecodeTest, TruthFieldContractsAreChecked) {
+  std::vector<lcmt_truth> bad(2, test::sampleTruth());
+  bad[0].position_m[2] = std::numeric_limits<double>::quiet_NaN();
+  bad[1].orientation_wxyz[0] = 0.0;
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    lcmt_truth out{};
+    EXPECT_EQ(decodeVector(encodeToVector(bad[i]), &out), -EDOM) << "case " << i;
+  }
+}
+
+template <typename Message>
+void expectRandomCorruptionNeverCrashes(const Message& msg) {
+  // Random payload bytes behind a valid fingerprint: decode must return 0 or -EDOM, never crash.
+  const std::vector<uint8_t> good = encodeToVector(msg);
+  std::mt19937 rng(1234);
+  std::uniform_int_distribution<int> byte(0, 255);
+  int rejected = 0;
+  for (int round = 0; round < 2000; ++round) {
+    std::vector<uint8_t> bytes = good;
+    for (std::size_t i = 8; i < bytes.size(); ++i) bytes[i] = static_cast<uint8_t>(byte(rng));
+    Message out{};
+    const int rc = decodeVector(bytes, &out);
+    ASSERT_TRUE(rc == 0 || rc == -EDOM) << rc;
+    rejected += rc < 0;
+  }
+  // Fully random doubles are almost never a unit quaternion or a valid state.
+  EXPECT_GT(rejected, 1900);
+}
+
+TEST(DecodeTest, RandomPosePayloadIsHandled) {
+  expectRandomCorruptionNeverCrashes(test::samplePose());
+}
+TEST(DecodeTest, RandomStatusPayloadIsHandled) {
+  expectRandomCorruptionNeverCrashes(test::sampleStatus());
+}
+TEST(DecodeTest, RandomTruthPayloadIsHandled) {
+  expectRandomCorruptionNeverCrashes(test::sampleTruth());
+}
+
+}  // namespace
+}  // namespace edgetrack

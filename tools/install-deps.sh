@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# Installs the Debian 12 packages edgetrack builds, tests and runs with. Idempotent: packages
+# already present are skipped without touching apt, so a second run costs a fraction of a second.
+set -euo pipefail
+
+pkgs=(
+  build-essential cmake pkg-config ninja-build
+  libopencv-dev libopencv-contrib-dev
+  libapriltag-dev
+  liblcm-dev liblcm-bin liblcm-java default-jdk-headless
+  libcamera-dev
+  linux-libc-dev
+  libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libturbojpeg0-dev libsystemd-dev
+  libcli11-dev libtoml11-dev libspdlog-dev libfmt-dev libeigen3-dev nlohmann-json3-dev
+  iproute2 util-linux
+  python3 python3-matplotlib python3-numpy
+)
+
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}" >&2
+sudo_cmd=()
+[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

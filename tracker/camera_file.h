@@ -1,0 +1,27 @@
+// SPDX-License-Identifier: Apache-2.0
+// Reads and writes camera intrinsics in the YAML layout of OpenCV's calibration samples.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "common/camera_model.h"
+
+namespace edgetrack {
+
+/// Loads `image_width`, `image_height`, `camera_matrix` (3x3, no skew) and
+/// `distortion_coefficients` (a vector of 4, 5, 8, 12 or 14 values; the first five are
+/// k1 k2 p1 p2 k3, a missing k3 is 0, and any further coefficient must be 0 because CameraModel
+/// cannot represent the rational or thin-prism terms). Other keys (`avg_reprojection_error`,
+/// `calibration_time`, board keys) are ignored. Returns nullopt and sets *error (if non-null) to a
+/// message naming the file and the key when the file is missing, unreadable, not YAML/XML, or
+/// holds a wrong or non-finite value. Not for the frame path: it allocates.
+std::optional<CameraModel> loadCameraFile(const std::string& path, std::string* error);
+
+/// Writes `model` in the same layout, with `rmsPx` (the calibration's RMS reprojection error,
+/// pixels; negative to omit) as `avg_reprojection_error`. Refuses a model that fails
+/// CameraModel::validate(). Returns false and sets *error (if non-null) on failure.
+bool saveCameraFile(const std::string& path, const CameraModel& model, double rmsPx,
+                    std::string* error);
+
+}  // namespace edgetrack

@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: Apache-2.0
+// Finds one checkerboard in a gray image and estimates its pose by IPPE and LM refinement.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "tracker/board.h"
+#include "tracker/grid_refiner.h"
+#include "tracker/pose_solver.h"
+#include "tracker/target_tracker.h"
+
+namespace edgetrack {
+
+struct CheckerboardOptions {
+  /// Above this RMS reprojection error (pixels) the pose is refused (kHighReprojection).
+  double maxReprojectionErrorPx = 1.0;
+  /// The two IPPE solutions are flagged kAmbiguous when best / second-best RMS error exceeds this
+  /// ratio and they differ by more than ambiguityMinAngleDeg (two near-equal poses are harmless).
+  double ambiguityRatio = 0.7;
+  double ambiguityMinAngleDeg = 2.0;
+  /// Smallest mean grey-level difference between the board's dark and light squares for which the
+  /// 180-degree ordering is decided; below it the board is reported not found rather than guessed.
+  double minColourContrast = 10.0;
+  /// cornerSubPix half window = this fraction of the smallest corner spacing, clamped.
+  double subPixWindowFraction = 0.4;
+  int minSubPixHalfWindow = 2;   ///< pixels
+  int maxSubPixHalfWindow = 11;  ///< pixels
+  /// CALIB_CB_FAST_CHECK: a frame without the board costs 5-15 ms instead of 130-190 ms (1080p).
+  /// Its price: it rejects boards whose squares are smaller than about 12 px in the image (the
+  /// 9x6, 5 mm board beyond ~0.37 m on the 1080p, 60-degree camera), which the full search finds
+  /// down to ~5 px.
+  bool fastCheck = true;
+  /// Refine the corners by fitting the board's grid lines (GridRefiner); off: cornerSubPix only.
+  bool gridRefinement = true;
+
+  /// Empty if usable, else the first bad field.
+  std::string validate() const;
+};
+
+/// Detects a BoardSpec board with cv::findChessboardCorners (fast check on, so a frame without
+/// the board costs milliseconds), refines corners, orders them in the board frame of board.h
+/// (resolving OpenCV's 180-degree ordering flips by image handedness and square colour) and solves
+/// the pose. Not thread-safe: it reuses its buffers across frames.
+class CheckerboardTracker : public TargetTracker {
+ public:
+  /// Returns nullptr and sets *error (if non-null) when `board` or `options` is invalid.
+  static std::unique_ptr<CheckerboardTracker> create(uint16_t id, const BoardSpec& board,
+                                                     const CheckerboardOptions& options,
+                                                     std::string* error);
+
+  uint16_t id() const override { return id_; }
+  TargetKind kind() const override { return TargetKind::kCheckerboard; }
+  void process(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) override;
+  void reset() override {}
+
+  const BoardSpec& board() const { return board_; }
+  /// The corners of the last found board in canonical order (index j * innerCornersX + i), pixels.
+  const std::vector<cv::Point2f>& corners() const { return canonical_; }
+
+ private:
+  CheckerboardTracker(uint16_t id, const BoardSpec& board, const CheckerboardOptions& options);
+
+  /// Fills out (except timing); returns false with out.flags saying why when not found.
+  bool detect(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out);
+  /// Reorders corners_ into canonical_; false when the ordering cannot be decided.
+  bool canonicalise(const cv::Mat& gray);
+  int solveIppe(const cv::Matx33d& k, const cv::Matx<double, 5, 1>& dist, Pose out[2]);
+
+  uint16_t id_;
+  BoardSpec board_;
+  CheckerboardOptions options_;
+  std::vector<cv::Point3f> objectPoints_;
+  // Reused across frames so that steady-state frames allocate little.
+  std::vector<cv::Point2f> corners_;
+  std::vector<cv::Point2f> canonical_;
+  std::vector<cv::Point2f> projected_;
+  std::vector<cv::Mat> rvecs_;
+  std::vector<cv::Mat> tvecs_;
+  std::vector<cv::Point3f> turnedObjectPoints_;  // objectPoints_ turned 90 degrees about z
+  std::vector<Eigen::Vector3d> targetPoints_;    // objectPoints_ in double, for refinePose
+  std::vector<cv::Point2d> canonicalD_;
+  std::vector<cv::Point2d> normalisedCv_;
+  std::vector<Eigen::Vector2d> normalised_;
+  GridRefiner refiner_;
+};
+
+}  // namespace edgetrack

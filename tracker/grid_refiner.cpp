@@ -1,0 +1,267 @@
+// SPDX-License-Identifier: Apache-2.0
+// Sub-pixel checkerboard corners from whole grid lines rather than one corner window at a time.
+#include "tracker/grid_refiner.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Dense>
+#include <opencv2/calib3d.hpp>
+
+namespace edgetrack {
+namespace {
+
+using Homography = Eigen::Matrix3d;
+
+// OpenCV's default of 5 iterations leaves ~0.01 px near the corners of a strongly distorted image,
+// more than this refiner's own error.
+const cv::TermCriteria kUndistortCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50,
+                                          1e-12);
+
+// Direct linear transform from grid coordinates (i, j) to image points, with Hartley's
+// normalisation of the image side. Fixed-size maths: no allocation.
+bool fitHomography(const std::vector<cv::Point2f>& image, int nx, int ny, Homography& h) {
+  const int n = nx * ny;
+  double mx = 0, my = 0;
+  for (const cv::Point2f& p : image) {
+    mx += p.x;
+    my += p.y;
+  }
+  mx /= n;
+  my /= n;
+  double spread = 0;
+  for (const cv::Point2f& p : image) spread += std::hypot(p.x - mx, p.y - my);
+  spread /= n;
+  if (!(spread > 0)) return false;
+  const double s = std::sqrt(2.0) / spread;
+  // Grid coordinates are normalised the same way around the grid's centre.
+  const double gx = 0.5 * (nx - 1), gy = 0.5 * (ny - 1);
+  const double gs = std::sqrt(2.0) / std::max(1.0, 0.5 * std::hypot(gx, gy));
+  Eigen::Matrix<double, 9, 9> ata = Eigen::Matrix<double, 9, 9>::Zero();
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const cv::Point2f& p = image[static_cast<std::size_t>(j * nx + i)];
+      const double x = (i - gx) * gs, y = (j - gy) * gs;
+      const double u = (p.x - mx) * s, v = (p.y - my) * s;
+      Eigen::Matrix<double, 9, 1> r1, r2;
+      r1 << x, y, 1, 0, 0, 0, -u * x, -u * y, -u;
+      r2 << 0, 0, 0, x, y, 1, -v * x, -v * y, -v;
+      ata += r1 * r1.transpose() + r2 * r2.transpose();
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(ata);
+  if (eig.info() != Eigen::Success) return false;
+  const Eigen::Matrix<double, 9, 1> e = eig.eigenvectors().col(0);
+  Homography hn;
+  hn << e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8);
+  Homography tImage, tGrid;
+  tImage << s, 0, -s * mx, 0, s, -s * my, 0, 0, 1;
+  tGrid << gs, 0, -gs * gx, 0, gs, -gs * gy, 0, 0, 1;
+  h = tImage.inverse() * hn * tGrid;
+  return h.allFinite();
+}
+
+cv::Point2d apply(const Homography& h, double i, double j) {
+  const Eigen::Vector3d p = h * Eigen::Vector3d(i, j, 1);
+  return {p.x() / p.z(), p.y() / p.z()};
+}
+
+}  // namespace
+
+GridRefiner::GridRefiner(int innerCornersX, int innerCornersY, const GridRefinerOptions& options)
+    : nx_(innerCornersX), ny_(innerCornersY), options_(options) {
+  // Longest line: nx + 1 segments, each at most a few hundred pixels long.
+  samples_.reserve(4096);
+  undistorted_.reserve(4096);
+  rows_.resize(static_cast<std::size_t>(ny_));
+  cols_.resize(static_cast<std::size_t>(nx_));
+  grid_.resize(static_cast<std::size_t>((nx_ + 2) * (ny_ + 2)));
+  refined_.resize(static_cast<std::size_t>(nx_ * ny_));
+  start_.resize(refined_.size());
+}
+
+int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf) {
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  const bool alongColumns = std::abs(dx) >= std::abs(dy);  // the line is closer to horizontal
+  // Walk the major axis (t), measure the edge along the minor axis (s) of each pixel column/row.
+  const double t0 = alongColumns ? a.x : a.y, dt = alongColumns ? dx : dy;
+  const double s0 = alongColumns ? a.y : a.x, ds = alongColumns ? dy : dx;
+  if (std::abs(dt) < 1.0) return 0;
+  const double tFrom = t0 + options_.segmentMargin * dt,
+               tTo = t0 + (1 - options_.segmentMargin) * dt;
+  const int first = static_cast<int>(std::ceil(std::min(tFrom, tTo)));
+  const int last = static_cast<int>(std::floor(std::max(tFrom, tTo)));
+  const int tLimit = alongColumns ? gray.cols : gray.rows;
+  const int sLimit = alongColumns ? gray.rows : gray.cols;
+  const int half = static_cast<int>(std::ceil(bandHalf));
+  int added = 0;
+  for (int t = std::max(first, 0); t <= std::min(last, tLimit - 1); ++t) {
+    const double sPred = s0 + (t - t0) * ds / dt;
+    const int lo = static_cast<int>(std::lround(sPred)) - half;
+    const int hi = static_cast<int>(std::lround(sPred)) + half;
+    if (lo < 0 || hi >= sLimit) continue;
+    const auto at = [&](int s) -> double {
+      return alongColumns ? gray.at<uint8_t>(s, t) : gray.at<uint8_t>(t, s);
+    };
+    const double step = at(hi) - at(lo);
+    if (std::abs(step) < options_.minContrast) continue;
+    double moment = 0, variation = 0;
+    double prev = at(lo);
+    for (int s = lo; s < hi; ++s) {
+      const double next = at(s + 1);
+      moment += (s + 0.5) * (next - prev);
+      variation += std::abs(next - prev);
+      prev = next;
+    }
+    // A profile that is not one monotonic step holds a second edge or a blemish: skip it.
+    if (variation > 1.25 * std::abs(step)) continue;
+    const double edge = moment / step;
+    if (std::abs(edge - sPred) > bandHalf - 0.5) continue;
+    samples_.push_back(alongColumns ? cv::Point2d(t, edge) : cv::Point2d(edge, t));
+    ++added;
+  }
+  return added;
+}
+
+bool GridRefiner::fitLine(std::size_t first, std::size_t last, Line& line, double& rms) const {
+  const std::vector<cv::Point2d>& pts = undistorted_.empty() ? samples_ : undistorted_;
+  const std::size_t n = last - first;
+  if (n < 8) return false;
+  double mx = 0, my = 0;
+  for (std::size_t k = first; k < last; ++k) {
+    mx += pts[k].x;
+    my += pts[k].y;
+  }
+  mx /= n;
+  my /= n;
+  double sxx = 0, sxy = 0, syy = 0;
+  for (std::size_t k = first; k < last; ++k) {
+    const double x = pts[k].x - mx, y = pts[k].y - my;
+    sxx += x * x;
+    sxy += x * y;
+    syy += y * y;
+  }
+  // Total least squares: the normal is the eigenvector of the smaller eigenvalue.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(
+      (Eigen::Matrix2d() << sxx, sxy, sxy, syy).finished());
+  const Eigen::Vector2d normal = eig.eigenvectors().col(0);
+  line.nx = normal.x();
+  line.ny = normal.y();
+  line.c = line.nx * mx + line.ny * my;
+  rms = std::sqrt(std::max(0.0, eig.eigenvalues()(0)) / n);
+  return std::isfinite(line.c);
+}
+
+bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
+                         std::vector<cv::Point2f>& corners, GridRefinerReport* report) {
+  if (gray.type() != CV_8UC1 || corners.size() != refined_.size()) return false;
+  const bool distorted = camera.hasDistortion();
+  const cv::Matx33d k(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  const cv::Mat dist(1, 5, CV_64F, const_cast<double*>(camera.distortion.data()));
+
+  GridRefinerReport local;
+  // The grid is a homography of the board only without distortion; with it, work undistorted.
+  std::vector<cv::Point2f>& current = refined_;
+  if (distorted) {
+    cv::undistortPoints(corners, current, k, dist, cv::noArray(), k, kUndistortCriteria);
+  } else {
+    std::copy(corners.begin(), corners.end(), current.begin());
+  }
+  std::copy(current.begin(), current.end(), start_.begin());  // for the shift check
+
+  double minSpacing = 1e9;
+  for (int j = 0; j < ny_; ++j) {
+    for (int i = 0; i < nx_; ++i) {
+      const cv::Point2f& p = current[static_cast<std::size_t>(j * nx_ + i)];
+      if (i + 1 < nx_)
+        minSpacing = std::min<double>(minSpacing, cv::norm(p - current[j * nx_ + i + 1]));
+      if (j + 1 < ny_)
+        minSpacing = std::min<double>(minSpacing, cv::norm(p - current[(j + 1) * nx_ + i]));
+    }
+  }
+  const double bandHalf = std::min(options_.bandHalfWidthPx, 0.3 * minSpacing);
+  if (bandHalf < 1.0) return false;  // squares under ~3.5 px: nothing to gain, much to lose
+
+  std::vector<cv::Point2d> gridImage;  // distortion only: grid points in the image
+  for (int pass = 0; pass < options_.passes; ++pass) {
+    Homography h;
+    if (!fitHomography(current, nx_, ny_, h)) return false;
+    const auto gridIndex = [&](int i, int j) {
+      return static_cast<std::size_t>((j + 1) * (nx_ + 2) + (i + 1));
+    };
+    for (int j = -1; j <= ny_; ++j) {
+      for (int i = -1; i <= nx_; ++i) grid_[gridIndex(i, j)] = apply(h, i, j);
+    }
+    if (distorted) {
+      // Back into the image, where the pixels are.
+      std::vector<cv::Point3d> rays;
+      rays.reserve(grid_.size());
+      for (const cv::Point2d& g : grid_) {
+        rays.emplace_back((g.x - camera.cx) / camera.fx, (g.y - camera.cy) / camera.fy, 1.0);
+      }
+      cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k, dist, gridImage);
+    }
+    const auto imagePoint = [&](int i, int j) {
+      return distorted ? gridImage[gridIndex(i, j)] : grid_[gridIndex(i, j)];
+    };
+    local = GridRefinerReport{};
+    local.worstLineRmsPx = 0;
+    const auto fit = [&](bool rowLine, int index, Line& line) {
+      samples_.clear();
+      const int segments = rowLine ? nx_ + 1 : ny_ + 1;
+      for (int s = -1; s + 1 < segments; ++s) {
+        const cv::Point2d a = rowLine ? imagePoint(s, index) : imagePoint(index, s);
+        const cv::Point2d b = rowLine ? imagePoint(s + 1, index) : imagePoint(index, s + 1);
+        sampleSegment(gray, a, b, bandHalf);
+      }
+      undistorted_.clear();
+      if (distorted && !samples_.empty()) {
+        cv::undistortPoints(samples_, undistorted_, k, dist, cv::noArray(), k, kUndistortCriteria);
+      }
+      double rms = 0;
+      if (!fitLine(0, samples_.size(), line, rms)) return false;
+      local.samples += static_cast<int>(samples_.size());
+      local.worstLineRmsPx = std::max(local.worstLineRmsPx, rms);
+      ++local.linesFitted;
+      return rms < 0.5;
+    };
+    for (int j = 0; j < ny_; ++j) {
+      if (!fit(true, j, rows_[static_cast<std::size_t>(j)])) return false;
+    }
+    for (int i = 0; i < nx_; ++i) {
+      if (!fit(false, i, cols_[static_cast<std::size_t>(i)])) return false;
+    }
+    for (int j = 0; j < ny_; ++j) {
+      for (int i = 0; i < nx_; ++i) {
+        const Line& r = rows_[static_cast<std::size_t>(j)];
+        const Line& c = cols_[static_cast<std::size_t>(i)];
+        const double det = r.nx * c.ny - r.ny * c.nx;
+        if (std::abs(det) < 1e-6) return false;
+        current[static_cast<std::size_t>(j * nx_ + i)] =
+            cv::Point2f(static_cast<float>((r.c * c.ny - r.ny * c.c) / det),
+                        static_cast<float>((r.nx * c.c - r.c * c.nx) / det));
+      }
+    }
+  }
+  for (std::size_t n = 0; n < current.size(); ++n) {
+    local.maxShiftPx =
+        std::max(local.maxShiftPx, static_cast<double>(cv::norm(current[n] - start_[n])));
+  }
+  if (report) *report = local;
+  if (local.maxShiftPx > options_.maxCornerShiftPx) return false;
+  if (distorted) {
+    std::vector<cv::Point3d> rays;
+    rays.reserve(current.size());
+    for (const cv::Point2f& p : current) {
+      rays.emplace_back((p.x - camera.cx) / camera.fx, (p.y - camera.cy) / camera.fy, 1.0);
+    }
+    std::vector<cv::Point2d> back;
+    cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k, dist, back);
+    for (std::size_t n = 0; n < back.size(); ++n) corners[n] = cv::Point2f(back[n]);
+  } else {
+    std::copy(current.begin(), current.end(), corners.begin());
+  }
+  return true;
+}
+
+}  // namespace edgetrack

@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: Apache-2.0
+// Sub-pixel checkerboard corners from whole grid lines rather than one corner window at a time.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
+
+#include "common/camera_model.h"
+
+namespace edgetrack {
+
+struct GridRefinerOptions {
+  /// Half-width in pixels of the band searched across an edge; shrunk on small squares so that the
+  /// band never reaches the next edge.
+  double bandHalfWidthPx = 3.0;
+  /// Part of each segment between two grid points that is sampled: [margin, 1 - margin]. Keeps
+  /// away from the corners, where two edges meet and neither profile is clean.
+  double segmentMargin = 0.2;
+  /// Smallest grey-level step across an edge for a sample to count.
+  double minContrast = 12.0;
+  /// A refined corner further than this from its starting point means something went wrong.
+  double maxCornerShiftPx = 1.5;
+  /// Passes of sample -> fit; the second re-centres the bands on the first pass's lines.
+  int passes = 2;
+};
+
+/// What one refinement measured, for tests and the test bed.
+struct GridRefinerReport {
+  int linesFitted = 0;
+  int samples = 0;
+  double worstLineRmsPx = 0;  ///< RMS distance of edge samples from their fitted line
+  double maxShiftPx = 0;      ///< largest move of a corner from its starting point
+};
+
+/// Refines checkerboard corners by fitting every grid line of the board to its edge, and
+/// intersecting the lines.
+///
+/// Why: a corner detector sees one small window per corner, so pixel quantisation and the window's
+/// own bias leave errors of ~0.05 px on each corner, which at 0.3 m is several tenths of a degree
+/// of tilt for a 45 mm board. A grid line, by contrast, is measured along its whole length (every
+/// edge between two squares on it), and under a pinhole camera it stays exactly straight, so a
+/// line fitted to hundreds of edge samples is an order of magnitude more precise, and so are the
+/// intersections.
+///
+/// Each edge sample is the centroid of the intensity differences across the edge along one pixel
+/// column (or row, for steep lines): for an edge blurred by any symmetric kernel, including the
+/// pixel's own box, that centroid is the edge's position at the column's centre.
+///
+/// With lens distortion the samples are undistorted before fitting and the intersections
+/// distorted back, so the returned corners are in the image like the input ones.
+///
+/// Memory is reserved in the constructor for the board size; refine() does not allocate unless
+/// the camera has distortion (OpenCV's undistortPoints allocates).
+class GridRefiner {
+ public:
+  GridRefiner(int innerCornersX, int innerCornersY, const GridRefinerOptions& options = {});
+
+  /// `corners` are the board's inner corners in canonical order (row-major, x fastest), pixels.
+  /// On success they are replaced by the refined ones and true is returned; on failure (too few
+  /// edge samples on a line, a line that does not fit, a corner that would move too far) they
+  /// are left untouched and false is returned.
+  bool refine(const cv::Mat& gray, const CameraModel& camera, std::vector<cv::Point2f>& corners,
+              GridRefinerReport* report = nullptr);
+
+ private:
+  struct Line {
+    // n . p = c with |n| = 1.
+    double nx = 0, ny = 0, c = 0;
+  };
+
+  // Samples the edge between two image points into samples_; returns how many it added.
+  int sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf);
+  bool fitLine(std::size_t first, std::size_t last, Line& line, double& rms) const;
+
+  int nx_;
+  int ny_;
+  GridRefinerOptions options_;
+  std::vector<cv::Point2d> samples_;      // edge samples of the line being fitted
+  std::vector<cv::Point2d> undistorted_;  // the same, undistorted (distortion only)
+  std::vector<Line> rows_;                // lines y = j s, j = 0..ny-1
+  std::vector<Line> cols_;                // lines x = i s, i = 0..nx-1
+  std::vector<cv::Point2d> grid_;         // grid points (i, j), i = -1..nx, j = -1..ny
+  std::vector<cv::Point2f> refined_;
+  std::vector<cv::Point2f> start_;
+};
+
+}  // namespace edgetrack
