@@ -45,6 +45,8 @@ foreach(module common capture sim_source tracker transport apps)
   add_subdirectory(${module})
 endforeach()
 
+include(cmake/packaging.cmake)
+
 if(EDGETRACK_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

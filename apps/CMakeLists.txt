@@ -2,19 +2,46 @@
 find_package(nlohmann_json 3 REQUIRED)
 
 # What both programs share: configuration, the pipeline and its set-up.
-add_library(edgetrack_app STATIC common/config.cpp common/pipeline.cpp common/setup.cpp)
+add_library(edgetrack_app STATIC common/config.cpp common/pipeline.cpp common/setup.cpp
+                                 common/bench_frames.cpp common/source_supervisor.cpp)
 target_include_directories(edgetrack_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_app PUBLIC edgetrack_sim edgetrack_tracker edgetrack_transport
-                                           edgetrack_capture edgetrack_common toml11::toml11
+                                           edgetrack_capture edgetrack_v4l2 edgetrack_libcamera
+                                           edgetrack_common toml11::toml11
                                            fmt::fmt spdlog::spdlog)
 target_compile_definitions(edgetrack_app PUBLIC EDGETRACK_VERSION="${PROJECT_VERSION}")
 
+# The daemon's systemd pieces (notify, watchdog, journald logging, real time, reload sessions),
+# a library so that tests/deploy can link them.
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+add_library(edgetrackd_core STATIC edgetrackd/notifier.cpp edgetrackd/watchdog.cpp
+                                   edgetrackd/logging.cpp edgetrackd/realtime.cpp
+                                   edgetrackd/session.cpp)
+target_link_libraries(edgetrackd_core PUBLIC edgetrack_app PkgConfig::LIBSYSTEMD)
+
+# Replaces malloc for a whole program: linked into the benchmark tool and the allocation test,
+# never into the daemon.
+add_library(edgetrack_alloc_counter OBJECT common/alloc_counter.cpp)
+target_include_directories(edgetrack_alloc_counter PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_executable(edgetrackd edgetrackd/main.cpp)
-target_link_libraries(edgetrackd PRIVATE edgetrack_app CLI11::CLI11)
+target_link_libraries(edgetrackd PRIVATE edgetrackd_core CLI11::CLI11)
 
 add_executable(edgetrack edgetrack/main.cpp edgetrack/monitor.cpp edgetrack/pose_command.cpp
-                         edgetrack/render_command.cpp)
+                         edgetrack/bench_command.cpp $<TARGET_OBJECTS:edgetrack_alloc_counter>
+                         edgetrack/render_command.cpp edgetrack/spy_command.cpp
+                         edgetrack/log2csv_command.cpp edgetrack/sweep_command.cpp
+                         edgetrack/calibrate_command.cpp edgetrack/list_cameras_command.cpp)
+include(GNUInstallDirs)
+target_compile_definitions(edgetrack PRIVATE
+                           EDGETRACK_INSTALL_JAVA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/java")
 target_link_libraries(edgetrack PRIVATE edgetrack_app CLI11::CLI11 nlohmann_json::nlohmann_json
                                         ${OpenCV_LIBS})
+
+# The test bed (issue 3): `edgetrack sweep` and `edgetrack calibrate`; --plot finds
+# tools/plot_sweep.py in the source tree by default.
+add_subdirectory(testbed)
+target_link_libraries(edgetrack PRIVATE edgetrack_testbed)
+target_compile_definitions(edgetrack PRIVATE EDGETRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 install(TARGETS edgetrackd edgetrack RUNTIME DESTINATION bin)

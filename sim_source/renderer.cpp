@@ -22,6 +22,75 @@ namespace {
 
 constexpr int kMaxSupersamples = 8;
 
+// OpenCV's distortion of a normalised point (the same model as the shader's, in double).
+Eigen::Vector2d distortNormalised(const CameraModel& c, const Eigen::Vector2d& p) {
+  const auto& d = c.distortion;
+  const double r2 = p.squaredNorm();
+  const double radial = 1.0 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
+  return {p.x() * radial + 2.0 * d[2] * p.x() * p.y() + d[3] * (r2 + 2.0 * p.x() * p.x()),
+          p.y() * radial + d[2] * (r2 + 2.0 * p.y() * p.y()) + 2.0 * d[3] * p.x() * p.y()};
+}
+
+double distortionJacobianDet(const CameraModel& c, const Eigen::Vector2d& p) {
+  constexpr double kH = 1e-6;
+  const Eigen::Vector2d ex = (distortNormalised(c, p + Eigen::Vector2d(kH, 0)) -
+                              distortNormalised(c, p - Eigen::Vector2d(kH, 0))) /
+                             (2 * kH);
+  const Eigen::Vector2d ey = (distortNormalised(c, p + Eigen::Vector2d(0, kH)) -
+                              distortNormalised(c, p - Eigen::Vector2d(0, kH))) /
+                             (2 * kH);
+  return ex.x() * ey.y() - ex.y() * ey.x();
+}
+
+// Why the renderer cannot invert this camera's distortion over its image, or nullptr; sets
+// *maxIdealR2 to the largest squared radius (normalised, undistorted) that an image pixel sees.
+// The shader inverts the model per pixel by Newton's method: that needs the model one-to-one
+// between the optical axis and every image pixel, which a strong radial term breaks (it folds the
+// periphery back inwards). Checked on the image border, and along the rays out to it.
+const char* distortionFoldsBack(const CameraModel& c, double* maxIdealR2) {
+  *maxIdealR2 = 0;
+  constexpr int kPerSide = 64;
+  for (int k = 0; k < 4 * kPerSide; ++k) {
+    const double t = static_cast<double>(k % kPerSide) / kPerSide;
+    const int side = k / kPerSide;
+    const double u = side == 0   ? t * (c.width - 1)
+                     : side == 1 ? c.width - 1.0
+                     : side == 2 ? (1 - t) * (c.width - 1)
+                                 : 0.0;
+    const double v = side == 0   ? 0.0
+                     : side == 1 ? t * (c.height - 1)
+                     : side == 2 ? c.height - 1.0
+                                 : (1 - t) * (c.height - 1);
+    const Eigen::Vector2d target((u - c.cx) / c.fx, (v - c.cy) / c.fy);
+    Eigen::Vector2d p = target;
+    for (int it = 0; it < 50; ++it) {
+      constexpr double kH = 1e-7;
+      const Eigen::Vector2d f = distortNormalised(c, p) - target;
+      Eigen::Matrix2d j;
+      j.col(0) = (distortNormalised(c, p + Eigen::Vector2d(kH, 0)) -
+                  distortNormalised(c, p - Eigen::Vector2d(kH, 0))) /
+                 (2 * kH);
+      j.col(1) = (distortNormalised(c, p + Eigen::Vector2d(0, kH)) -
+                  distortNormalised(c, p - Eigen::Vector2d(0, kH))) /
+                 (2 * kH);
+      if (!(std::abs(j.determinant()) > 1e-12)) break;
+      p -= j.inverse() * f;
+    }
+    if (!p.allFinite() || (distortNormalised(c, p) - target).norm() > 1e-9) {
+      return "the lens distortion cannot be inverted over the image (Newton's method does not "
+             "converge at its border): the coefficients are too strong for this renderer";
+    }
+    for (int s = 1; s <= 32; ++s) {
+      if (!(distortionJacobianDet(c, p * (s / 32.0)) > 0)) {
+        return "the lens distortion folds the image back on itself (its Jacobian changes sign "
+               "inside the image): not a lens the renderer can invert";
+      }
+    }
+    *maxIdealR2 = std::max(*maxIdealR2, p.squaredNorm());
+  }
+  return nullptr;
+}
+
 // One triangle whose clipped area is the whole viewport: (-1,-1), (3,-1), (-1,3). No vertex
 // buffer is needed; the scissor box limits it to the pixels a pass must shade.
 constexpr const char* kFullScreenVertexShader = R"(
@@ -41,6 +110,10 @@ uniform vec4 uPointOutline;  // outline in squares
 uniform vec2 uPointFocal;
 uniform vec2 uPointCentre;
 uniform vec2 uPointImage;    // width, height
+#if defined(DISTORTION)
+uniform vec4 uPointDistK;    // k1 k2 p1 p2
+uniform float uPointDistK3;
+#endif
 void main() {
   int cols = uPointGrid.x + 1;
   int gridPoints = cols * (uPointGrid.y + 1);
@@ -58,7 +131,14 @@ void main() {
     gl_Position = vec4(2.0, 2.0, 2.0, 1.0);  // behind the camera: clipped
     return;
   }
-  vec2 pixel = p.xy / p.z * uPointFocal + uPointCentre;
+  vec2 n = p.xy / p.z;
+#if defined(DISTORTION)
+  float r2 = dot(n, n);
+  float radial = 1.0 + r2 * (uPointDistK.x + r2 * (uPointDistK.y + r2 * uPointDistK3));
+  n = vec2(n.x * radial + 2.0 * uPointDistK.z * n.x * n.y + uPointDistK.w * (r2 + 2.0 * n.x * n.x),
+           n.y * radial + uPointDistK.z * (r2 + 2.0 * n.y * n.y) + 2.0 * uPointDistK.w * n.x * n.y);
+#endif
+  vec2 pixel = n * uPointFocal + uPointCentre;
   gl_Position = vec4((pixel + 0.5) / uPointImage * 2.0 - 1.0, 0.0, 1.0);
 }
 )";
@@ -91,6 +171,12 @@ uniform vec3 uBgBottom;
 uniform float uBgSlope;              // gradient per image row; 0 for a flat background
 uniform int uSamples;
 uniform int uGray;
+uniform int uBgClutter;              // 1: clutter between uBgTop and uBgBottom
+uniform vec2 uClutter;               // seed, largest cell size in pixels
+#if defined(DISTORTION)
+uniform vec4 uDistK;                 // k1 k2 p1 p2
+uniform float uDistK3;
+#endif
 
 out vec4 fragColor;
 
@@ -137,17 +223,91 @@ float clippedSquareWave(float p, float lo, float hi, Spread s) {
   return value * clamp(2.0 - 4.0 * s.h1, 0.0, 1.0);
 }
 
+uint hash(uvec3 v) {
+  uint h = v.x * 0x8da6b343u ^ v.y * 0xd8163841u ^ v.z * 0xcb1ab31fu;
+  h ^= h >> 16;
+  h *= 0x7feb352du;
+  h ^= h >> 15;
+  h *= 0x846ca68bu;
+  h ^= h >> 16;
+  return h;
+}
+
+float unit(uint h) { return float(h >> 8) * (1.0 / 16777216.0); }
+
+// Three layers of cells; in each cell a rectangle covering a random part of it, drawn with
+// probability 0.6 in a random grey. The finest layer drawn wins.
+vec3 clutterAt(vec2 pixel) {
+  float grey = unit(hash(uvec3(uint(uClutter.x), 7u, 11u)));
+  float cell = uClutter.y;
+  for (int layer = 0; layer < 3; ++layer) {
+    vec2 offset = vec2(unit(hash(uvec3(uint(uClutter.x), uint(layer), 1u))),
+                       unit(hash(uvec3(uint(uClutter.x), uint(layer), 2u)))) * cell;
+    vec2 c = floor((pixel + offset) / cell);
+    vec2 f = (pixel + offset) / cell - c;
+    uvec3 key = uvec3(uvec2(ivec2(c) + 4096), uint(uClutter.x) * 3u + uint(layer));
+    uint h1 = hash(key);
+    uint h2 = hash(key + uvec3(0u, 0u, 0x9e3779b9u));
+    vec2 lo = vec2(unit(h1), unit(h1 * 747796405u)) * 0.45;
+    vec2 hi = 1.0 - vec2(unit(h2), unit(h2 * 747796405u)) * 0.45;
+    bool inside = unit(h1 ^ h2) < 0.6 && f.x >= lo.x && f.y >= lo.y && f.x <= hi.x && f.y <= hi.y;
+    grey = inside ? unit(h2 ^ 0x5bd1e995u) : grey;
+    cell *= 0.45;
+  }
+  return mix(uBgTop, uBgBottom, grey);
+}
+
 vec3 backgroundAt(vec2 pixel) {
+  if (uBgClutter != 0) return clutterAt(pixel);
   return mix(uBgTop, uBgBottom, clamp(pixel.y * uBgSlope, 0.0, 1.0));
 }
+
+#if defined(DISTORTION)
+// OpenCV's forward model on a normalised point, and its Jacobian d(distorted) / d(ideal).
+vec2 distortPoint(vec2 p, out mat2 jac) {
+  float k1 = uDistK.x;
+  float k2 = uDistK.y;
+  float p1 = uDistK.z;
+  float p2 = uDistK.w;
+  float r2 = dot(p, p);
+  float radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * uDistK3));
+  float dRadial = k1 + r2 * (2.0 * k2 + 3.0 * uDistK3 * r2);  // d radial / d r2
+  vec2 d = vec2(p.x * radial + 2.0 * p1 * p.x * p.y + p2 * (r2 + 2.0 * p.x * p.x),
+                p.y * radial + p1 * (r2 + 2.0 * p.y * p.y) + 2.0 * p2 * p.x * p.y);
+  float cross = 2.0 * p.x * p.y * dRadial + 2.0 * p1 * p.x + 2.0 * p2 * p.y;
+  jac = mat2(radial + 2.0 * p.x * p.x * dRadial + 2.0 * p1 * p.y + 6.0 * p2 * p.x, cross,
+             cross, radial + 2.0 * p.y * p.y * dRadial + 6.0 * p1 * p.y + 2.0 * p2 * p.x);
+  return d;
+}
+
+// The ideal normalised point whose distortion is `target`, by Newton's method from the target
+// itself; jacInv maps a step of the distorted point to a step of the ideal one.
+vec2 undistortPoint(vec2 target, out mat2 jacInv) {
+  vec2 p = target;
+  mat2 jac;
+  for (int k = 0; k < 8; ++k) {
+    vec2 d = distortPoint(p, jac);
+    p -= inverse(jac) * (d - target);
+  }
+  distortPoint(p, jac);
+  jacInv = inverse(jac);
+  return p;
+}
+#endif
 
 // Radiance of what the ray through `pixel` sees, box-filtered over a square footprint of `size`
 // pixels.
 vec3 shade(vec2 pixel, float size) {
-  // The normalised ray; lens distortion will be undone here (iteratively), together with its
-  // Jacobian for the footprint, once the renderer supports it.
+  // The normalised ray and the footprint's two sides in normalised coordinates.
+#if defined(DISTORTION)
+  mat2 jacInv;
+  vec2 n = undistortPoint((pixel - uCentre) / uFocal, jacInv);
+  vec2 stepU = jacInv * vec2(size / uFocal.x, 0.0);
+  vec2 stepV = jacInv * vec2(0.0, size / uFocal.y);
+#else
   vec2 n = (pixel - uCentre) / uFocal;
   vec2 step = vec2(size) / uFocal;
+#endif
   float w0 = 0.0;
   float w1 = 0.0;
   float a0 = 0.0;
@@ -160,8 +320,15 @@ vec3 shade(vec2 pixel, float size) {
     vec3 q = h * vec3(n, 1.0);
     vec2 b = q.xy / q.z;
     // Analytic Jacobian of the board coordinates: the footprint's steps along u and v.
+#if defined(DISTORTION)
+    vec2 gx = (h[0].xy - b * h[0].z) / q.z;
+    vec2 gy = (h[1].xy - b * h[1].z) / q.z;
+    vec2 du = gx * stepU.x + gy * stepU.y;
+    vec2 dv = gx * stepV.x + gy * stepV.y;
+#else
     vec2 du = (h[0].xy - b * h[0].z) * (step.x / q.z);
     vec2 dv = (h[1].xy - b * h[1].z) * (step.y / q.z);
+#endif
     Spread sx = spread(abs(du.x), abs(dv.x));
     Spread sy = spread(abs(du.y), abs(dv.y));
     vec4 o = uOutline[i];
@@ -364,6 +531,10 @@ struct Program {
   GLint bgSlope = -1;
   GLint samples = -1;
   GLint gray = -1;
+  GLint bgClutter = -1;
+  GLint clutter = -1;
+  GLint distK = -1;
+  GLint distK3 = -1;
   // Corner sprites only.
   GLint pointH = -1;
   GLint pointGrid = -1;
@@ -371,6 +542,8 @@ struct Program {
   GLint pointFocal = -1;
   GLint pointCentre = -1;
   GLint pointImage = -1;
+  GLint pointDistK = -1;
+  GLint pointDistK3 = -1;
 };
 
 }  // namespace
@@ -388,6 +561,7 @@ struct Renderer::Impl {
   Target colour;
 
   CameraModel camera;
+  double maxIdealR2 = 0;  // distortion only: the largest squared normalised radius of a pixel
   std::vector<uint8_t> scratch;  // width * height * 4, for readbacks that need converting
   std::array<char, 256> rendererName{};
   std::array<char, 256> lastError{};
@@ -426,15 +600,15 @@ int Renderer::Impl::fail(int code, const char* format, ...) {
 
 namespace {
 
-bool compile(GlName<deleteShader>& shader, GLenum type, const char* define, const char* source,
-             std::string* error) {
+bool compile(GlName<deleteShader>& shader, GLenum type, const char* define, const char* extra,
+             const char* source, std::string* error) {
   shader.reset(glCreateShader(type));
   if (shader.get() == 0) {
     setError(error, "glCreateShader failed: GL error 0x%x", glGetError());
     return false;
   }
-  const char* parts[] = {"#version 300 es\n", define, source};
-  glShaderSource(shader.get(), 3, parts, nullptr);
+  const char* parts[] = {"#version 300 es\n", define, extra, source};
+  glShaderSource(shader.get(), 4, parts, nullptr);
   glCompileShader(shader.get());
   GLint ok = GL_FALSE;
   glGetShaderiv(shader.get(), GL_COMPILE_STATUS, &ok);
@@ -454,8 +628,11 @@ bool Renderer::Impl::link(Program& out, const char* vertexSource, const char* de
                           std::string* error) {
   GlName<deleteShader> vertex;
   GlName<deleteShader> fragment;
-  if (!compile(vertex, GL_VERTEX_SHADER, "", vertexSource, error)) return false;
-  if (!compile(fragment, GL_FRAGMENT_SHADER, define, kFragmentShader, error)) return false;
+  // Cameras with distortion get the variant that models it; others do not pay for it.
+  const char* distortion = camera.hasDistortion() ? "#define DISTORTION\n" : "";
+  if (!compile(vertex, GL_VERTEX_SHADER, "", distortion, vertexSource, error)) return false;
+  if (!compile(fragment, GL_FRAGMENT_SHADER, define, distortion, kFragmentShader, error))
+    return false;
   out.program.reset(glCreateProgram());
   const GLuint p = out.program.get();
   glAttachShader(p, vertex.get());
@@ -485,6 +662,12 @@ bool Renderer::Impl::link(Program& out, const char* vertexSource, const char* de
   out.bgSlope = glGetUniformLocation(p, "uBgSlope");
   out.samples = glGetUniformLocation(p, "uSamples");
   out.gray = glGetUniformLocation(p, "uGray");
+  out.bgClutter = glGetUniformLocation(p, "uBgClutter");
+  out.clutter = glGetUniformLocation(p, "uClutter");
+  out.distK = glGetUniformLocation(p, "uDistK");
+  out.distK3 = glGetUniformLocation(p, "uDistK3");
+  out.pointDistK = glGetUniformLocation(p, "uPointDistK");
+  out.pointDistK3 = glGetUniformLocation(p, "uPointDistK3");
   out.pointH = glGetUniformLocation(p, "uPointH");
   out.pointGrid = glGetUniformLocation(p, "uPointGrid");
   out.pointOutline = glGetUniformLocation(p, "uPointOutline");
@@ -547,6 +730,12 @@ bool Renderer::Impl::makeTarget(Target& target, GLenum internalFormat, GLenum pr
 
 bool Renderer::Impl::setUp(const CameraModel& model, std::string* error) {
   camera = model;
+  if (camera.hasDistortion()) {
+    if (const char* problem = distortionFoldsBack(camera, &maxIdealR2)) {
+      setError(error, "%s", problem);
+      return false;
+    }
+  }
   if (!display.acquire(error)) return false;
   if (eglBindAPI(EGL_OPENGL_ES_API) != EGL_TRUE) {
     setError(error, "eglBindAPI(GLES) failed: EGL error 0x%x", eglGetError());
@@ -612,7 +801,7 @@ void Renderer::Impl::imageBox(const Eigen::Matrix3d& r, const Eigen::Vector3d& t
                               const CheckerboardPattern& board, std::array<int, 4>& out) const {
   // A board wholly in front of the camera projects inside the hull of its projected corners, so
   // only the pixels of that box need the scene program. Otherwise every pixel might see it.
-  constexpr double kPadPx = 2.0;
+  const double kPadPx = camera.hasDistortion() ? 4.0 : 2.0;
   const double s = board.squareSizeM;
   const double x0 = -s - board.marginM;
   const double y0 = -s - board.marginM;
@@ -623,19 +812,38 @@ void Renderer::Impl::imageBox(const Eigen::Matrix3d& r, const Eigen::Vector3d& t
   double umax = -1e30;
   double vmax = -1e30;
   bool allInFront = true;
-  for (const auto& [x, y] :
-       {std::pair{x0, y0}, std::pair{x1, y0}, std::pair{x0, y1}, std::pair{x1, y1}}) {
-    const Eigen::Vector3d p = r.col(0) * x + r.col(1) * y + t;
-    if (!(p.z() > 1e-6)) {
-      allInFront = false;
-      break;
+  // Distortion bends the outline's edges, so they are sampled along their length; a point that
+  // no pixel sees (beyond the image's widest ray) may distort anywhere, so then every pixel is
+  // shaded.
+  const bool distorted = camera.hasDistortion();
+  const int perEdge = distorted ? 32 : 1;
+  const std::array<std::pair<double, double>, 5> loop{
+      {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}, {x0, y0}}};
+  for (int e = 0; e < 4 && allInFront; ++e) {
+    for (int k = 0; k < perEdge; ++k) {
+      const double f = static_cast<double>(k) / perEdge;
+      const double x = loop[e].first + f * (loop[e + 1].first - loop[e].first);
+      const double y = loop[e].second + f * (loop[e + 1].second - loop[e].second);
+      const Eigen::Vector3d p = r.col(0) * x + r.col(1) * y + t;
+      if (!(p.z() > 1e-6)) {
+        allInFront = false;
+        break;
+      }
+      Eigen::Vector2d n(p.x() / p.z(), p.y() / p.z());
+      if (distorted) {
+        if (n.squaredNorm() > maxIdealR2 * 1.02) {
+          allInFront = false;
+          break;
+        }
+        n = distortNormalised(camera, n);
+      }
+      const double u = camera.fx * n.x() + camera.cx;
+      const double v = camera.fy * n.y() + camera.cy;
+      umin = std::min(umin, u);
+      vmin = std::min(vmin, v);
+      umax = std::max(umax, u);
+      vmax = std::max(vmax, v);
     }
-    const double u = camera.fx * p.x() / p.z() + camera.cx;
-    const double v = camera.fy * p.y() / p.z() + camera.cy;
-    umin = std::min(umin, u);
-    vmin = std::min(vmin, v);
-    umax = std::max(umax, u);
-    vmax = std::max(vmax, v);
   }
   if (!allInFront) {
     out = {0, 0, camera.width, camera.height};
@@ -742,7 +950,7 @@ void Renderer::Impl::upload(const Program& p, const Scene& s, bool grayOut) cons
               static_cast<float>(s.material.whiteAlbedo),
               static_cast<float>(s.material.backAlbedo));
   const Background& bg = s.background;
-  const bool gradient = bg.kind == BackgroundKind::kSkyGradient;
+  const bool gradient = bg.kind != BackgroundKind::kFlat;
   const std::array<float, 3>& bottom = gradient ? bg.bottom : bg.top;
   glUniform3f(p.bgTop, bg.top[0], bg.top[1], bg.top[2]);
   glUniform3f(p.bgBottom, bottom[0], bottom[1], bottom[2]);
@@ -750,6 +958,15 @@ void Renderer::Impl::upload(const Program& p, const Scene& s, bool grayOut) cons
               gradient && camera.height > 1 ? 1.0f / static_cast<float>(camera.height - 1) : 0.0f);
   glUniform1i(p.samples, s.settings.supersamples);
   glUniform1i(p.gray, grayOut ? 1 : 0);
+  glUniform1i(p.bgClutter, bg.kind == BackgroundKind::kClutter ? 1 : 0);
+  glUniform2f(p.clutter, static_cast<float>(bg.clutterSeed % (1u << 24)), bg.clutterCellPx);
+  const auto& d = camera.distortion;
+  glUniform4f(p.distK, static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2]),
+              static_cast<float>(d[3]));
+  glUniform1f(p.distK3, static_cast<float>(d[4]));
+  glUniform4f(p.pointDistK, static_cast<float>(d[0]), static_cast<float>(d[1]),
+              static_cast<float>(d[2]), static_cast<float>(d[3]));
+  glUniform1f(p.pointDistK3, static_cast<float>(d[4]));
   glUniform2f(p.pointFocal, static_cast<float>(camera.fx), static_cast<float>(camera.fy));
   glUniform2f(p.pointCentre, static_cast<float>(camera.cx), static_cast<float>(camera.cy));
   glUniform2f(p.pointImage, static_cast<float>(camera.width), static_cast<float>(camera.height));
@@ -761,12 +978,6 @@ Renderer::~Renderer() = default;
 std::unique_ptr<Renderer> Renderer::create(const CameraModel& camera, std::string* error) {
   if (const std::string problem = camera.validate(); !problem.empty()) {
     setError(error, "invalid camera: %s", problem.c_str());
-    return nullptr;
-  }
-  if (camera.hasDistortion()) {
-    setError(error,
-             "lens distortion is not supported by the renderer yet; set the distortion "
-             "coefficients to zero");
     return nullptr;
   }
   auto impl = std::make_unique<Impl>();
@@ -878,6 +1089,16 @@ Background Background::flat(float r, float g, float b) {
   bg.kind = BackgroundKind::kFlat;
   bg.top = {r, g, b};
   bg.bottom = bg.top;
+  return bg;
+}
+
+Background Background::clutter(uint32_t seed, float cellPx) {
+  Background bg;
+  bg.kind = BackgroundKind::kClutter;
+  bg.top = {0.1f, 0.1f, 0.1f};
+  bg.bottom = {0.85f, 0.85f, 0.85f};
+  bg.clutterSeed = seed;
+  bg.clutterCellPx = cellPx;
   return bg;
 }
 

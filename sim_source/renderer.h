@@ -51,6 +51,10 @@ struct SceneTarget {
 enum class BackgroundKind : uint8_t {
   kFlat,         ///< every background pixel is `top`
   kSkyGradient,  ///< `top` at image row 0 blending linearly to `bottom` at the last row
+  /// Clutter: overlapping rectangles of random grey between `top` and `bottom`, hard-edged, on
+  /// three scales from clutterCellPx down, placed by clutterSeed. Gives the detector the false
+  /// edges, corners and T-junctions of a real scene.
+  kClutter,
 };
 
 /// Linear colours, each channel 0..1 (written to 8 bits without gamma).
@@ -58,10 +62,14 @@ struct Background {
   BackgroundKind kind = BackgroundKind::kFlat;
   std::array<float, 3> top{0.5f, 0.5f, 0.5f};
   std::array<float, 3> bottom{0.5f, 0.5f, 0.5f};
+  uint32_t clutterSeed = 1;      ///< kClutter: which clutter
+  float clutterCellPx = 160.0f;  ///< kClutter: size of the largest rectangles' cells, pixels
 
   static Background flat(float r, float g, float b);
   /// A pale blue sky fading to a hazy horizon.
   static Background sky();
+  /// Grey clutter from 0.1 to 0.85 (linear) with the given seed.
+  static Background clutter(uint32_t seed, float cellPx = 160.0f);
 };
 
 /// One directional light plus ambient: radiance = albedo * (ambient + diffuse * max(0, cos)).
@@ -110,7 +118,12 @@ struct Scene {
 /// in OpenCV; the pixel (u, v) covers [u-0.5, u+0.5] x [v-0.5, v+0.5]; row 0 is image row 0.
 /// Nearer targets occlude farther ones; a target seen from behind shows Material::backAlbedo.
 ///
-/// Lens distortion is not implemented yet: create() refuses a camera with non-zero coefficients.
+/// Lens distortion (OpenCV's k1 k2 p1 p2 k3) is rendered per pixel: each pixel's position is
+/// undistorted (Newton's method on the forward model, in the shader) into the ray it sees, and its
+/// footprint is mapped through the inverse Jacobian of the distortion, so edges land where
+/// cv::projectPoints puts them. A camera with distortion gets its own shader variant; a camera
+/// without pays nothing for it. The forward model must be invertible over the image (checked in
+/// create(): radial distortion that folds back inside the image is refused).
 ///
 /// Threading: the renderer owns an EGL context and makes it current on the calling thread in
 /// create(), render() and the destructor. Use it from one thread at a time; the context must not

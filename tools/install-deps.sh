@@ -10,10 +10,12 @@ pkgs=(
   libapriltag-dev
   liblcm-dev liblcm-bin liblcm-java default-jdk-headless
   libcamera-dev
+  qemu-system-x86 busybox-static cpio kmod  # tests/vm: the vivid VM (the kernel: apt-get download)
   linux-libc-dev
   libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
   libgtest-dev libgmock-dev libbenchmark-dev
   libturbojpeg0-dev libsystemd-dev
+  systemd dpkg-dev libjchart2d-java
   libcli11-dev libtoml11-dev libspdlog-dev libfmt-dev libeigen3-dev nlohmann-json3-dev
   iproute2 util-linux
   python3 python3-matplotlib python3-numpy

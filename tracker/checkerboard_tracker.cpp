@@ -5,13 +5,18 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <limits>
+#include <mutex>
 #include <numbers>
+#include <thread>
 
 #include <fmt/format.h>
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "tracker/distortion.h"
 
 namespace edgetrack {
 namespace {
@@ -26,13 +31,193 @@ double rmsError(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f
   return a.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(a.size()));
 }
 
+// Mean grey of the interior squares that are light when `corners` (row-major, nx per row) are in
+// canonical order, minus that of the ones that are dark: the square between corners (a, b) and
+// (a+1, b+1) is canonical square (a+1, b+1), dark when a + b is even. Positive for a canonical
+// ordering, negative for its 180-degree reversal.
+double squareContrastOf(const cv::Mat& gray, const std::vector<cv::Point2f>& corners, int nx,
+                        int ny) {
+  double sum[2] = {0, 0};
+  int count[2] = {0, 0};
+  constexpr float kSamples[3] = {0.3f, 0.5f, 0.7f};
+  for (int b = 0; b + 1 < ny; ++b) {
+    for (int a = 0; a + 1 < nx; ++a) {
+      const cv::Point2f& p00 = corners[static_cast<std::size_t>(b * nx + a)];
+      const cv::Point2f& p10 = corners[static_cast<std::size_t>(b * nx + a + 1)];
+      const cv::Point2f& p01 = corners[static_cast<std::size_t>((b + 1) * nx + a)];
+      const cv::Point2f& p11 = corners[static_cast<std::size_t>((b + 1) * nx + a + 1)];
+      for (float v : kSamples) {
+        for (float u : kSamples) {
+          // Bilinear inside the quad: close enough to the homography at the square's centre.
+          const cv::Point2f p =
+              (1 - u) * (1 - v) * p00 + u * (1 - v) * p10 + (1 - u) * v * p01 + u * v * p11;
+          const int x = static_cast<int>(std::lround(p.x));
+          const int y = static_cast<int>(std::lround(p.y));
+          if (x < 0 || y < 0 || x >= gray.cols || y >= gray.rows) continue;
+          const int parity = (a + b) & 1;
+          sum[parity] += gray.at<uint8_t>(y, x);
+          ++count[parity];
+        }
+      }
+    }
+  }
+  if (count[0] == 0 || count[1] == 0) return 0;
+  return sum[1] / count[1] - sum[0] / count[0];
+}
+
+bool canonicaliseCorners(const cv::Mat& gray, const BoardSpec& board, double minColourContrast,
+                         const std::vector<cv::Point2f>& corners,
+                         std::vector<cv::Point2f>& canonical) {
+  const int nx = board.innerCornersX;
+  const int ny = board.innerCornersY;
+  const auto at = [&](int i, int j) -> const cv::Point2f& {
+    return corners[static_cast<std::size_t>(j * nx + i)];
+  };
+
+  // The printed face is seen un-mirrored, so the board's x step cross y step is positive in image
+  // coordinates (y down). Identity and reversal keep the detected handedness, the two flips
+  // invert it: this keeps one of the two pairs.
+  const cv::Point2f xv = at(nx - 1, 0) - at(0, 0);
+  const cv::Point2f yv = at(0, ny - 1) - at(0, 0);
+  const double cross = static_cast<double>(xv.x) * yv.y - static_cast<double>(xv.y) * yv.x;
+  if (!(std::abs(cross) > 1.0)) return false;
+  const bool keepHandedness = cross > 0;
+
+  // Colour decides within the pair; every interior square votes (squareContrastOf). Reversal
+  // (and, since nx + ny is odd, exactly one of the flips) inverts the parity.
+  const double contrast = squareContrastOf(gray, corners, nx, ny);
+  if (!(std::abs(contrast) >= minColourContrast)) return false;
+  const int wantParity = contrast > 0 ? 0 : 1;
+
+  // Parity offset of each ordering: how it shifts (a + b) of the interior squares.
+  bool flipI = false;
+  bool flipJ = false;
+  if (keepHandedness) {
+    const bool reverse = wantParity == 1;  // identity has offset 0, reversal offset 1
+    flipI = flipJ = reverse;
+  } else if ((nx & 1) == wantParity) {
+    flipI = true;  // flip columns: offset nx
+  } else {
+    flipJ = true;  // flip rows: offset ny
+  }
+  canonical.resize(corners.size());
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const int si = flipI ? nx - 1 - i : i;
+      const int sj = flipJ ? ny - 1 - j : j;
+      canonical[static_cast<std::size_t>(j * nx + i)] = at(si, sj);
+    }
+  }
+  return true;
+}
+
+// The full search: OpenCV's detector, cornerSubPix, then the board frame's canonical order.
+// Free of the tracker's state, so the asynchronous search can run it on its own copies.
+bool findCanonicalCorners(const cv::Mat& gray, const BoardSpec& board,
+                          const CheckerboardOptions& options, std::vector<cv::Point2f>& corners,
+                          std::vector<cv::Point2f>& canonical) {
+  const int nx = board.innerCornersX;
+  const int ny = board.innerCornersY;
+  // FAST_CHECK rejects frames without a board in a few ms instead of ~150 ms.
+  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
+                    (options.fastCheck ? cv::CALIB_CB_FAST_CHECK : 0);
+  corners.clear();
+  if (!cv::findChessboardCorners(gray, cv::Size(nx, ny), corners, flags)) return false;
+  if (corners.size() != static_cast<std::size_t>(nx * ny)) return false;
+
+  // The window must stay inside the four squares around each corner, so it scales with the
+  // smallest spacing the board shows (foreshortened or far boards have small squares).
+  double minSpacing = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const cv::Point2f& p = corners[static_cast<std::size_t>(j * nx + i)];
+      if (i + 1 < nx) minSpacing = std::min(minSpacing, cv::norm(corners[j * nx + i + 1] - p));
+      if (j + 1 < ny) minSpacing = std::min(minSpacing, cv::norm(corners[(j + 1) * nx + i] - p));
+    }
+  }
+  if (!std::isfinite(minSpacing) || minSpacing < 2) return false;
+  const int half =
+      std::clamp(static_cast<int>(std::lround(options.subPixWindowFraction * minSpacing)),
+                 options.minSubPixHalfWindow, options.maxSubPixHalfWindow);
+  cv::cornerSubPix(gray, corners, cv::Size(half, half), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+  return canonicaliseCorners(gray, board, options.minColourContrast, corners, canonical);
+}
+
 }  // namespace
+
+// The asynchronous full search's shared state. The worker thread owns a reference, so a tracker
+// destroyed while OpenCV is still searching (it cannot be interrupted) leaves nothing dangling.
+struct CheckerboardTracker::Search {
+  enum State { kIdle, kQueued, kRunning, kDone };
+  BoardSpec board;
+  CheckerboardOptions options;
+  std::mutex mutex;
+  std::condition_variable wake;
+  State state = kIdle;
+  bool quit = false;
+  // Touched by the worker only while kQueued/kRunning, by the tracker only while kIdle/kDone.
+  cv::Mat image;
+  std::vector<cv::Point2f> corners;
+  std::vector<cv::Point2f> canonical;
+  bool found = false;
+
+  static void run(std::shared_ptr<Search> self) {
+    std::unique_lock lock(self->mutex);
+    for (;;) {
+      self->wake.wait(lock, [&] { return self->quit || self->state == kQueued; });
+      if (self->quit) return;
+      self->state = kRunning;
+      lock.unlock();
+      bool ok = false;
+      try {
+        ok = findCanonicalCorners(self->image, self->board, self->options, self->corners,
+                                  self->canonical);
+      } catch (const std::exception&) {
+        ok = false;  // a pathological image: not found
+      }
+      lock.lock();
+      self->found = ok;
+      self->state = kDone;
+      self->wake.notify_all();
+    }
+  }
+};
+
+CheckerboardTracker::~CheckerboardTracker() {
+  if (!search_) return;
+  bool running;
+  {
+    std::unique_lock lock(search_->mutex);
+    search_->quit = true;
+    search_->wake.notify_all();
+    // An ordinary search ends within milliseconds: wait for it, so that the process does not exit
+    // with OpenCV still running on another thread.
+    search_->wake.wait_for(lock, std::chrono::seconds(2),
+                           [&] { return search_->state != Search::kRunning; });
+    running = search_->state == Search::kRunning;
+  }
+  // Joining a search stuck in OpenCV could hold up shutdown for minutes: let it finish alone.
+  if (running) {
+    thread_.detach();
+  } else {
+    thread_.join();
+  }
+}
+
+bool CheckerboardTracker::searchPending() const {
+  if (!search_) return false;
+  std::lock_guard lock(search_->mutex);
+  return search_->state == Search::kQueued || search_->state == Search::kRunning;
+}
 
 std::string CheckerboardOptions::validate() const {
   if (!(maxReprojectionErrorPx > 0) || !std::isfinite(maxReprojectionErrorPx))
     return fmt::format("maxReprojectionErrorPx must be > 0, got {}", maxReprojectionErrorPx);
   if (!(ambiguityRatio > 0 && ambiguityRatio <= 1))
     return fmt::format("ambiguityRatio must be in (0, 1], got {}", ambiguityRatio);
+  if (!(searchBudgetMs >= 0) || !std::isfinite(searchBudgetMs))
+    return fmt::format("searchBudgetMs must be >= 0, got {}", searchBudgetMs);
   if (!(ambiguityMinAngleDeg >= 0))
     return fmt::format("ambiguityMinAngleDeg must be >= 0, got {}", ambiguityMinAngleDeg);
   if (!(minColourContrast > 0) || !std::isfinite(minColourContrast))
@@ -74,12 +259,18 @@ CheckerboardTracker::CheckerboardTracker(uint16_t id, const BoardSpec& board,
     targetPoints_.emplace_back(p.x, p.y, p.z);
     turnedObjectPoints_.emplace_back(-p.y, p.x, p.z);  // Rz(90) p
   }
-  canonicalD_.reserve(n);
-  normalisedCv_.reserve(n);
   normalised_.resize(n);
+  if (options_.searchBudgetMs > 0) {
+    search_ = std::make_shared<Search>();
+    search_->board = board_;
+    search_->options = options_;
+    search_->corners.reserve(n);
+    search_->canonical.reserve(n);
+    thread_ = std::thread(&Search::run, search_);
+  }
   corners_.reserve(n);
-  canonical_.reserve(n);
-  projected_.reserve(n);
+  canonical_.resize(n);
+  projected_.resize(n);
 }
 
 void CheckerboardTracker::process(const cv::Mat& gray, const CameraModel& camera,
@@ -89,12 +280,37 @@ void CheckerboardTracker::process(const cv::Mat& gray, const CameraModel& camera
   out.targetId = id_;
   out.kind = TargetKind::kCheckerboard;
   try {
-    if (!detect(gray, camera, out)) out.found = false;
+    bool found = false;
+    if (tracking_ && options_.trackingMode) {
+      found = track(gray, camera, out);
+      if (found) {
+        out.flags |= obsflags::kTracked;
+      } else {
+        out = TargetObservation{};  // a failed track leaves no trace; the full search decides
+        out.targetId = id_;
+        out.kind = TargetKind::kCheckerboard;
+      }
+    }
+    if (!found) {
+      found = search_ ? searchBounded(gray, camera,
+                                      start + std::chrono::microseconds(static_cast<int64_t>(
+                                                  options_.searchBudgetMs * 1000)),
+                                      out)
+                      : detect(gray, camera, out);
+    }
+    out.found = found;
   } catch (const std::exception&) {
     // cv::Exception (or bad_alloc) from OpenCV on a pathological image: report not found.
     out.found = false;
   }
-  if (!out.found) {
+  if (out.found) {
+    havePrevious_ = tracking_;
+    previousPose_ = lastPose_;
+    lastPose_ = out.pose;
+    tracking_ = true;
+  } else {
+    tracking_ = false;
+    havePrevious_ = false;
     out.flags &= ~obsflags::kFound;
     out.pose = Pose{};
     out.covarianceValid = false;
@@ -103,92 +319,170 @@ void CheckerboardTracker::process(const cv::Mat& gray, const CameraModel& camera
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
 }
 
-bool CheckerboardTracker::detect(const cv::Mat& gray, const CameraModel& camera,
-                                 TargetObservation& out) {
-  if (gray.empty() || gray.type() != CV_8UC1) return false;
-  if (gray.cols != camera.width || gray.rows != camera.height) {
-    out.flags |= obsflags::kCalibrationMismatch;
+bool CheckerboardTracker::track(const cv::Mat& gray, const CameraModel& camera,
+                                TargetObservation& out) {
+  if (gray.empty() || gray.type() != CV_8UC1 || gray.cols != camera.width ||
+      gray.rows != camera.height) {
     return false;
   }
-  const int nx = board_.innerCornersX;
-  const int ny = board_.innerCornersY;
-  // FAST_CHECK rejects frames without a board in a few ms instead of ~150 ms.
-  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
-                    (options_.fastCheck ? cv::CALIB_CB_FAST_CHECK : 0);
-  corners_.clear();
-  if (!cv::findChessboardCorners(gray, cv::Size(nx, ny), corners_, flags)) return false;
-  if (corners_.size() != static_cast<std::size_t>(nx * ny)) return false;
-
-  // The window must stay inside the four squares around each corner, so it scales with the
-  // smallest spacing the board shows (foreshortened or far boards have small squares).
+  // Constant velocity, one frame ahead: T_next = T_last * (T_previous^-1 * T_last).
+  Pose predicted = lastPose_;
+  if (havePrevious_) {
+    predicted = Pose::fromIsometry(lastPose_.isometry() *
+                                   (previousPose_.isometry().inverse() * lastPose_.isometry()));
+  }
+  const Eigen::Isometry3d t = predicted.isometry();
   double minSpacing = std::numeric_limits<double>::infinity();
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const cv::Point2f& p = corners_[static_cast<std::size_t>(j * nx + i)];
-      if (i + 1 < nx) minSpacing = std::min(minSpacing, cv::norm(corners_[j * nx + i + 1] - p));
-      if (j + 1 < ny) minSpacing = std::min(minSpacing, cv::norm(corners_[(j + 1) * nx + i] - p));
+  const int nx = board_.innerCornersX;
+  for (std::size_t n = 0; n < targetPoints_.size(); ++n) {
+    const Eigen::Vector3d c = t * targetPoints_[n];
+    if (!(c.z() > 0)) return false;
+    const Eigen::Vector2d px = distortToPixel(camera, c.head<2>() / c.z());
+    // The corner and its search band must be inside the image, or the full search takes over.
+    constexpr double kBorderPx = 8;
+    if (!(px.x() >= kBorderPx && px.y() >= kBorderPx && px.x() < gray.cols - kBorderPx &&
+          px.y() < gray.rows - kBorderPx)) {
+      return false;
+    }
+    canonical_[n] = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
+    if (n % nx != 0)
+      minSpacing = std::min<double>(minSpacing, cv::norm(canonical_[n] - canonical_[n - 1]));
+    if (n >= static_cast<std::size_t>(nx)) {
+      minSpacing = std::min<double>(minSpacing, cv::norm(canonical_[n] - canonical_[n - nx]));
     }
   }
-  if (!std::isfinite(minSpacing) || minSpacing < 2) return false;
-  const int half =
-      std::clamp(static_cast<int>(std::lround(options_.subPixWindowFraction * minSpacing)),
-                 options_.minSubPixHalfWindow, options_.maxSubPixHalfWindow);
-  cv::cornerSubPix(gray, corners_, cv::Size(half, half), cv::Size(-1, -1),
-                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+  // Local refinement around the prediction: whole grid lines, searched up to 0.45 of a square
+  // either side, so a board that moved less than that since the last frame is kept.
+  if (!refiner_.refine(gray, camera, canonical_, nullptr, 0.45 * minSpacing)) return false;
+  out.flags |= obsflags::kGridRefined;
+  // Still this board, the right way round: its dark squares must be the dark ones.
+  if (!(squareContrast(gray, canonical_) >= options_.minColourContrast)) return false;
+  return solve(camera, &predicted, out);
+}
 
-  if (!canonicalise(gray)) return false;
+bool CheckerboardTracker::detect(const cv::Mat& gray, const CameraModel& camera,
+                                 TargetObservation& out) {
+  if (!frameFits(gray, camera, out)) return false;
+  if (!findCanonicalCorners(gray, board_, options_, corners_, canonical_)) return false;
   // cornerSubPix leaves ~0.05 px per corner; fitting whole grid lines takes that to ~0.001 px on
   // clean frames. When the lines cannot be fitted the cornerSubPix corners stand.
   if (options_.gridRefinement && refiner_.refine(gray, camera, canonical_)) {
     out.flags |= obsflags::kGridRefined;
   }
+  return solve(camera, nullptr, out);
+}
 
-  const cv::Matx33d k(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
-  const cv::Matx<double, 5, 1> dist(camera.distortion[0], camera.distortion[1],
-                                    camera.distortion[2], camera.distortion[3],
-                                    camera.distortion[4]);
-  // IPPE returns both planar solutions; the wrong one can win by a hair on a facing or far board,
-  // so refine each and keep the better.
-  Pose candidates[2];
-  const int solutions = solveIppe(k, dist, candidates);
-  if (solutions <= 0) return false;
+bool CheckerboardTracker::frameFits(const cv::Mat& gray, const CameraModel& camera,
+                                    TargetObservation& out) const {
+  if (gray.empty() || gray.type() != CV_8UC1) return false;
+  if (gray.cols != camera.width || gray.rows != camera.height) {
+    out.flags |= obsflags::kCalibrationMismatch;
+    return false;
+  }
+  return true;
+}
+
+bool CheckerboardTracker::searchBounded(const cv::Mat& gray, const CameraModel& camera,
+                                        std::chrono::steady_clock::time_point deadline,
+                                        TargetObservation& out) {
+  if (!frameFits(gray, camera, out)) return false;
+  Search& search = *search_;
+  std::unique_lock lock(search.mutex);
+  bool sameFrame = false;
+  if (search.state == Search::kIdle) {
+    gray.copyTo(search.image);  // allocates on the first search only: same size every time
+    search.state = Search::kQueued;
+    search.wake.notify_all();
+    search.wake.wait_until(lock, deadline, [&] { return search.state == Search::kDone; });
+    sameFrame = true;
+  }
+  if (search.state != Search::kDone) {
+    // Still running past its budget: this frame gets no pose, the next ones keep their budget.
+    out.flags |= obsflags::kSearchPending;
+    return false;
+  }
+  const bool found = search.found;
+  if (found) std::copy(search.canonical.begin(), search.canonical.end(), canonical_.begin());
+  search.state = Search::kIdle;
+  lock.unlock();
+  if (!found) return false;
+  if (sameFrame) {
+    if (options_.gridRefinement && refiner_.refine(gray, camera, canonical_)) {
+      out.flags |= obsflags::kGridRefined;
+    }
+  } else {
+    // The corners are from an older frame: use them as tracking mode uses a prediction.
+    double minSpacing = std::numeric_limits<double>::infinity();
+    const int nx = board_.innerCornersX;
+    for (std::size_t n = 1; n < canonical_.size(); ++n) {
+      if (n % nx != 0)
+        minSpacing = std::min<double>(minSpacing, cv::norm(canonical_[n] - canonical_[n - 1]));
+    }
+    if (!refiner_.refine(gray, camera, canonical_, nullptr, 0.45 * minSpacing)) return false;
+    if (!(squareContrast(gray, canonical_) >= options_.minColourContrast)) return false;
+    out.flags |= obsflags::kGridRefined;
+  }
+  return solve(camera, nullptr, out);
+}
+
+bool CheckerboardTracker::solve(const CameraModel& camera, const Pose* warmStart,
+                                TargetObservation& out) {
   // Our own refinement rather than solvePnPRefineLM: that one works on the rotation vector and
   // stalls near 180 degrees of rotation (a board rolled upside down), leaving ~1 px of error.
-  // In double: float normalised coordinates would cost ~1e-4 px.
-  canonicalD_.resize(canonical_.size());
-  for (std::size_t n = 0; n < canonical_.size(); ++n) canonicalD_[n] = canonical_[n];
-  cv::undistortPoints(canonicalD_, normalisedCv_, k, dist, cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-14));
-  for (std::size_t n = 0; n < normalisedCv_.size(); ++n) {
-    normalised_[n] = Eigen::Vector2d(normalisedCv_[n].x, normalisedCv_[n].y);
+  for (std::size_t n = 0; n < canonical_.size(); ++n) {
+    normalised_[n] = undistortFromPixel(camera, {canonical_[n].x, canonical_[n].y});
   }
-  PoseSolverResult results[2];
-  double errors[2] = {std::numeric_limits<double>::infinity(),
-                      std::numeric_limits<double>::infinity()};
-  const int used = std::min(solutions, 2);
+  Pose candidates[4];
+  int used = 0;
+  if (warmStart != nullptr) {
+    candidates[used++] = *warmStart;
+  } else {
+    // IPPE returns both planar solutions; the wrong one can win by a hair on a facing or far
+    // board, so refine each and keep the better.
+    const cv::Matx33d k(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+    const cv::Matx<double, 5, 1> dist(camera.distortion[0], camera.distortion[1],
+                                      camera.distortion[2], camera.distortion[3],
+                                      camera.distortion[4]);
+    used = solveIppe(k, dist, candidates);
+    if (used <= 0) return false;
+  }
+  PoseSolverResult results[4];
+  double errors[4];
+  int best = -1;
   for (int s = 0; s < used; ++s) {
+    errors[s] = std::numeric_limits<double>::infinity();
     if (!refinePose(targetPoints_.data(), normalised_.data(), targetPoints_.size(), camera.fx,
                     camera.fy, candidates[s], &results[s])) {
       continue;
     }
     errors[s] = results[s].rmsPx;
+    if (best < 0 || errors[s] < errors[best]) best = s;
   }
-  const int best = errors[1] < errors[0] ? 1 : 0;
-  if (!std::isfinite(errors[best])) return false;
-  if (used == 2 && std::isfinite(errors[1 - best]) && errors[best] > 0 &&
-      errors[best] / errors[1 - best] > options_.ambiguityRatio &&
-      rotationAngleBetween(candidates[0].orientation, candidates[1].orientation) * 180.0 /
-              std::numbers::pi >
-          options_.ambiguityMinAngleDeg) {
-    out.flags |= obsflags::kAmbiguous;
+  if (best < 0 || !std::isfinite(errors[best])) return false;
+  // Ambiguous: another, clearly different pose explains the corners almost as well.
+  for (int s = 0; s < used; ++s) {
+    if (s == best || !std::isfinite(errors[s])) continue;
+    const double angleDeg =
+        rotationAngleBetween(candidates[s].orientation, candidates[best].orientation) * 180.0 /
+        std::numbers::pi;
+    if (errors[best] > 0 && errors[best] / errors[s] > options_.ambiguityRatio &&
+        angleDeg > options_.ambiguityMinAngleDeg) {
+      out.flags |= obsflags::kAmbiguous;
+    }
   }
   const Pose& pose = candidates[best];
   if (!pose.positionM.allFinite() || !pose.orientation.coeffs().allFinite()) return false;
+  const Eigen::Matrix3d rot = pose.orientation.toRotationMatrix();
+  if (std::abs(rot.determinant() - 1.0) > 1e-6) return false;
 
-  // The reported error is measured in the image itself, through the distortion.
-  double rvec[3], tvec[3];
-  pose.toRvecTvec(rvec, tvec);
-  cv::projectPoints(objectPoints_, cv::Vec3d(rvec), cv::Vec3d(tvec), k, dist, projected_);
+  // The reported error is measured in the image itself, through the distortion. Every corner,
+  // not only the origin, must lie in front of the camera.
+  for (std::size_t n = 0; n < targetPoints_.size(); ++n) {
+    const Eigen::Vector3d c = rot * targetPoints_[n] + pose.positionM;
+    if (!(c.z() > 0)) return false;
+    const Eigen::Vector2d px = distortToPixel(camera, c.head<2>() / c.z());
+    projected_[n] = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
+  }
   out.reprojectionErrorPx = rmsError(projected_, canonical_);
   out.cornerCount = static_cast<uint16_t>(canonical_.size());
   if (!std::isfinite(out.reprojectionErrorPx)) return false;
@@ -197,25 +491,22 @@ bool CheckerboardTracker::detect(const cv::Mat& gray, const CameraModel& camera,
     out.flags |= obsflags::kHighReprojection;
     return false;
   }
-  const Eigen::Matrix3d rot = pose.orientation.toRotationMatrix();
-  if (std::abs(rot.determinant() - 1.0) > 1e-6) return false;
-  // Every corner, not only the origin, must lie in front of the camera.
-  for (const Eigen::Vector3d& p : targetPoints_) {
-    if (!((rot * p + pose.positionM).z() > 0)) return false;
-  }
   out.pose = pose;
   out.covarianceValid = results[best].covarianceValid;
   out.covariance = results[best].covariance;
-  out.found = true;
   out.flags |= obsflags::kFound;
   return true;
 }
 
 int CheckerboardTracker::solveIppe(const cv::Matx33d& k, const cv::Matx<double, 5, 1>& dist,
-                                   Pose out[2]) {
-  // OpenCV 4.6's IPPE converts its rotations to rotation vectors and returns garbage (|r| ~ 1e6)
-  // for rotations of exactly 180 degrees, e.g. a board rolled upside down and tilted. Solving for
-  // the board turned by 90 degrees about its normal moves that singularity away; compose back.
+                                   Pose out[4]) {
+  // OpenCV 4.6's IPPE converts its rotations to rotation vectors, which is singular at 180
+  // degrees: for a board rolled upside down it returns garbage (|r| ~ 1e6), or near it a rotation
+  // that is merely wrong, which refinement cannot always repair (seen: 34 degrees off with 0.87 px
+  // of error). Solving also for the board turned by 90 degrees about its normal moves the
+  // singularity away; all candidates are refined and the best kept, so neither solve has to be
+  // trusted.
+  int good = 0;
   for (int attempt = 0; attempt < 2; ++attempt) {
     const bool turned = attempt == 1;
     rvecs_.clear();
@@ -223,7 +514,6 @@ int CheckerboardTracker::solveIppe(const cv::Matx33d& k, const cv::Matx<double, 
     const int solutions =
         cv::solvePnPGeneric(turned ? turnedObjectPoints_ : objectPoints_, canonical_, k, dist,
                             rvecs_, tvecs_, false, cv::SOLVEPNP_IPPE);
-    int good = 0;
     for (int s = 0; s < std::min(solutions, 2); ++s) {
       cv::Vec3d r, t;
       rvecs_[s].convertTo(r, CV_64F);
@@ -237,80 +527,13 @@ int CheckerboardTracker::solveIppe(const cv::Matx33d& k, const cv::Matx<double, 
       }
       out[good++] = p;
     }
-    if (good > 0) return good;
   }
-  return 0;
+  return good;
 }
 
-bool CheckerboardTracker::canonicalise(const cv::Mat& gray) {
-  const int nx = board_.innerCornersX;
-  const int ny = board_.innerCornersY;
-  const auto at = [&](int i, int j) -> const cv::Point2f& {
-    return corners_[static_cast<std::size_t>(j * nx + i)];
-  };
-
-  // The printed face is seen un-mirrored, so the board's x step cross y step is positive in image
-  // coordinates (y down). Identity and reversal keep the detected handedness, the two flips
-  // invert it: this keeps one of the two pairs.
-  const cv::Point2f xv = at(nx - 1, 0) - at(0, 0);
-  const cv::Point2f yv = at(0, ny - 1) - at(0, 0);
-  const double cross = static_cast<double>(xv.x) * yv.y - static_cast<double>(xv.y) * yv.x;
-  if (!(std::abs(cross) > 1.0)) return false;
-  const bool keepHandedness = cross > 0;
-
-  // Colour decides within the pair. Every interior square votes: the one between detected corners
-  // (a, b) and (a+1, b+1) is canonical square (a+1, b+1) under the identity ordering, dark when
-  // a + b is even; reversal (and, since nx + ny is odd, exactly one of the flips) inverts that.
-  double sum[2] = {0, 0};
-  int count[2] = {0, 0};
-  constexpr float kSamples[3] = {0.3f, 0.5f, 0.7f};
-  for (int b = 0; b + 1 < ny; ++b) {
-    for (int a = 0; a + 1 < nx; ++a) {
-      const cv::Point2f& p00 = at(a, b);
-      const cv::Point2f& p10 = at(a + 1, b);
-      const cv::Point2f& p01 = at(a, b + 1);
-      const cv::Point2f& p11 = at(a + 1, b + 1);
-      for (float v : kSamples) {
-        for (float u : kSamples) {
-          // Bilinear inside the quad: close enough to the homography at the square's centre.
-          const cv::Point2f p =
-              (1 - u) * (1 - v) * p00 + u * (1 - v) * p10 + (1 - u) * v * p01 + u * v * p11;
-          const int x = static_cast<int>(std::lround(p.x));
-          const int y = static_cast<int>(std::lround(p.y));
-          if (x < 0 || y < 0 || x >= gray.cols || y >= gray.rows) continue;
-          const int parity = (a + b) & 1;
-          sum[parity] += gray.at<uint8_t>(y, x);
-          ++count[parity];
-        }
-      }
-    }
-  }
-  if (count[0] == 0 || count[1] == 0) return false;
-  // Positive when the squares dark under the detected ordering's identity reading are dark.
-  const double contrast = sum[1] / count[1] - sum[0] / count[0];
-  if (!(std::abs(contrast) >= options_.minColourContrast)) return false;
-  const int wantParity = contrast > 0 ? 0 : 1;
-
-  // Parity offset of each ordering: how it shifts (a + b) of the interior squares.
-  bool flipI = false;
-  bool flipJ = false;
-  if (keepHandedness) {
-    const bool reverse = wantParity == 1;  // identity has offset 0, reversal offset 1
-    flipI = flipJ = reverse;
-  } else if ((nx & 1) == wantParity) {
-    flipI = true;  // flip columns: offset nx
-  } else {
-    flipJ = true;  // flip rows: offset ny
-  }
-  canonical_.resize(corners_.size());
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const int si = flipI ? nx - 1 - i : i;
-      const int sj = flipJ ? ny - 1 - j : j;
-      canonical_[static_cast<std::size_t>(j * nx + i)] = at(si, sj);
-    }
-  }
-  return true;
+double CheckerboardTracker::squareContrast(const cv::Mat& gray,
+                                           const std::vector<cv::Point2f>& corners) const {
+  return squareContrastOf(gray, corners, board_.innerCornersX, board_.innerCornersY);
 }
 
 }  // namespace edgetrack

@@ -2,9 +2,11 @@
 // Finds one checkerboard in a gray image and estimates its pose by IPPE and LM refinement.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -37,6 +39,14 @@ struct CheckerboardOptions {
   bool fastCheck = true;
   /// Refine the corners by fitting the board's grid lines (GridRefiner); off: cornerSubPix only.
   bool gridRefinement = true;
+  /// Once found, refine the board where the last poses predict it instead of searching the
+  /// whole frame; the full search runs only when that fails. Allocation-free.
+  bool trackingMode = true;
+  /// Most milliseconds a frame waits for the full search; 0: wait for it however long it takes.
+  /// With a budget the search runs on a worker thread: a frame it overruns gets no pose (flag
+  /// kSearchPending) instead of stalling the pipeline (OpenCV's search has taken minutes on
+  /// single noisy frames), and its late result seeds the next frame like a tracking prediction.
+  double searchBudgetMs = 0;
 
   /// Empty if usable, else the first bad field.
   std::string validate() const;
@@ -53,23 +63,43 @@ class CheckerboardTracker : public TargetTracker {
                                                      const CheckerboardOptions& options,
                                                      std::string* error);
 
+  ~CheckerboardTracker() override;
+
+  /// True while an asynchronous full search is still running (tests, diagnostics).
+  bool searchPending() const;
+
   uint16_t id() const override { return id_; }
   TargetKind kind() const override { return TargetKind::kCheckerboard; }
   void process(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) override;
-  void reset() override {}
+  /// Forgets the last pose: the next frame gets a full search.
+  void reset() override {
+    tracking_ = false;
+    havePrevious_ = false;
+  }
 
   const BoardSpec& board() const { return board_; }
   /// The corners of the last found board in canonical order (index j * innerCornersX + i), pixels.
   const std::vector<cv::Point2f>& corners() const { return canonical_; }
 
  private:
+  struct Search;
+
   CheckerboardTracker(uint16_t id, const BoardSpec& board, const CheckerboardOptions& options);
 
-  /// Fills out (except timing); returns false with out.flags saying why when not found.
+  /// Full search. Fills out (except timing); returns false with out.flags saying why when not
+  /// found.
   bool detect(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out);
-  /// Reorders corners_ into canonical_; false when the ordering cannot be decided.
-  bool canonicalise(const cv::Mat& gray);
-  int solveIppe(const cv::Matx33d& k, const cv::Matx<double, 5, 1>& dist, Pose out[2]);
+  /// The full search on the worker, waiting for it until `deadline` at most.
+  bool searchBounded(const cv::Mat& gray, const CameraModel& camera,
+                     std::chrono::steady_clock::time_point deadline, TargetObservation& out);
+  bool frameFits(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) const;
+  /// Tracking mode: refines the corners predicted from the last poses; false when the board is
+  /// not where it was predicted (the caller then searches). Does not allocate.
+  bool track(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out);
+  /// From canonical_ to a checked pose in out; `warmStart` skips IPPE (tracking mode).
+  bool solve(const CameraModel& camera, const Pose* warmStart, TargetObservation& out);
+  double squareContrast(const cv::Mat& gray, const std::vector<cv::Point2f>& corners) const;
+  int solveIppe(const cv::Matx33d& k, const cv::Matx<double, 5, 1>& dist, Pose out[4]);
 
   uint16_t id_;
   BoardSpec board_;
@@ -83,10 +113,16 @@ class CheckerboardTracker : public TargetTracker {
   std::vector<cv::Mat> tvecs_;
   std::vector<cv::Point3f> turnedObjectPoints_;  // objectPoints_ turned 90 degrees about z
   std::vector<Eigen::Vector3d> targetPoints_;    // objectPoints_ in double, for refinePose
-  std::vector<cv::Point2d> canonicalD_;
-  std::vector<cv::Point2d> normalisedCv_;
   std::vector<Eigen::Vector2d> normalised_;
   GridRefiner refiner_;
+  // Tracking state: the last found poses, for the prediction of the next frame.
+  bool tracking_ = false;
+  bool havePrevious_ = false;
+  Pose lastPose_;
+  Pose previousPose_;
+  // The asynchronous full search (searchBudgetMs > 0 only).
+  std::shared_ptr<Search> search_;
+  std::thread thread_;
 };
 
 }  // namespace edgetrack

@@ -6,17 +6,12 @@
 #include <cmath>
 
 #include <Eigen/Dense>
-#include <opencv2/calib3d.hpp>
+#include "tracker/distortion.h"
 
 namespace edgetrack {
 namespace {
 
 using Homography = Eigen::Matrix3d;
-
-// OpenCV's default of 5 iterations leaves ~0.01 px near the corners of a strongly distorted image,
-// more than this refiner's own error.
-const cv::TermCriteria kUndistortCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50,
-                                          1e-12);
 
 // Direct linear transform from grid coordinates (i, j) to image points, with Hartley's
 // normalisation of the image side. Fixed-size maths: no allocation.
@@ -72,7 +67,6 @@ GridRefiner::GridRefiner(int innerCornersX, int innerCornersY, const GridRefiner
     : nx_(innerCornersX), ny_(innerCornersY), options_(options) {
   // Longest line: nx + 1 segments, each at most a few hundred pixels long.
   samples_.reserve(4096);
-  undistorted_.reserve(4096);
   rows_.resize(static_cast<std::size_t>(ny_));
   cols_.resize(static_cast<std::size_t>(nx_));
   grid_.resize(static_cast<std::size_t>((nx_ + 2) * (ny_ + 2)));
@@ -80,15 +74,15 @@ GridRefiner::GridRefiner(int innerCornersX, int innerCornersY, const GridRefiner
   start_.resize(refined_.size());
 }
 
-int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf) {
+int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf,
+                               double margin) {
   const double dx = b.x - a.x, dy = b.y - a.y;
   const bool alongColumns = std::abs(dx) >= std::abs(dy);  // the line is closer to horizontal
   // Walk the major axis (t), measure the edge along the minor axis (s) of each pixel column/row.
   const double t0 = alongColumns ? a.x : a.y, dt = alongColumns ? dx : dy;
   const double s0 = alongColumns ? a.y : a.x, ds = alongColumns ? dy : dx;
   if (std::abs(dt) < 1.0) return 0;
-  const double tFrom = t0 + options_.segmentMargin * dt,
-               tTo = t0 + (1 - options_.segmentMargin) * dt;
+  const double tFrom = t0 + margin * dt, tTo = t0 + (1 - margin) * dt;
   const int first = static_cast<int>(std::ceil(std::min(tFrom, tTo)));
   const int last = static_cast<int>(std::floor(std::max(tFrom, tTo)));
   const int tLimit = alongColumns ? gray.cols : gray.rows;
@@ -100,6 +94,8 @@ int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b
     const int lo = static_cast<int>(std::lround(sPred)) - half;
     const int hi = static_cast<int>(std::lround(sPred)) + half;
     if (lo < 0 || hi >= sLimit) continue;
+    // Never grow past the capacity reserved at construction: the frame path does not allocate.
+    if (samples_.size() == samples_.capacity()) break;
     const auto at = [&](int s) -> double {
       return alongColumns ? gray.at<uint8_t>(s, t) : gray.at<uint8_t>(t, s);
     };
@@ -124,7 +120,7 @@ int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b
 }
 
 bool GridRefiner::fitLine(std::size_t first, std::size_t last, Line& line, double& rms) const {
-  const std::vector<cv::Point2d>& pts = undistorted_.empty() ? samples_ : undistorted_;
+  const std::vector<cv::Point2d>& pts = samples_;
   const std::size_t n = last - first;
   if (n < 8) return false;
   double mx = 0, my = 0;
@@ -153,19 +149,26 @@ bool GridRefiner::fitLine(std::size_t first, std::size_t last, Line& line, doubl
 }
 
 bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
-                         std::vector<cv::Point2f>& corners, GridRefinerReport* report) {
+                         std::vector<cv::Point2f>& corners, GridRefinerReport* report,
+                         double searchHalfWidthPx) {
   if (gray.type() != CV_8UC1 || corners.size() != refined_.size()) return false;
   const bool distorted = camera.hasDistortion();
-  const cv::Matx33d k(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
-  const cv::Mat dist(1, 5, CV_64F, const_cast<double*>(camera.distortion.data()));
+  // Undistorted pixel coordinates: the pinhole image of the same camera.
+  const auto undistortPixel = [&](const cv::Point2d& p) {
+    const Eigen::Vector2d n = undistortFromPixel(camera, {p.x, p.y});
+    return cv::Point2d(camera.fx * n.x() + camera.cx, camera.fy * n.y() + camera.cy);
+  };
+  const auto distortPixel = [&](const cv::Point2d& p) {
+    const Eigen::Vector2d d =
+        distortToPixel(camera, {(p.x - camera.cx) / camera.fx, (p.y - camera.cy) / camera.fy});
+    return cv::Point2d(d.x(), d.y());
+  };
 
   GridRefinerReport local;
   // The grid is a homography of the board only without distortion; with it, work undistorted.
   std::vector<cv::Point2f>& current = refined_;
-  if (distorted) {
-    cv::undistortPoints(corners, current, k, dist, cv::noArray(), k, kUndistortCriteria);
-  } else {
-    std::copy(corners.begin(), corners.end(), current.begin());
+  for (std::size_t n = 0; n < corners.size(); ++n) {
+    current[n] = distorted ? cv::Point2f(undistortPixel(corners[n])) : corners[n];
   }
   std::copy(current.begin(), current.end(), start_.begin());  // for the shift check
 
@@ -181,42 +184,46 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
   }
   const double bandHalf = std::min(options_.bandHalfWidthPx, 0.3 * minSpacing);
   if (bandHalf < 1.0) return false;  // squares under ~3.5 px: nothing to gain, much to lose
+  // A wide first pass (tracking: the corners are only predicted) must still stay clear of the
+  // next parallel edge, one square away.
+  const double firstBand = std::clamp(searchHalfWidthPx, bandHalf, 0.45 * minSpacing);
+  const double maxShift = std::max(options_.maxCornerShiftPx, firstBand);
 
-  std::vector<cv::Point2d> gridImage;  // distortion only: grid points in the image
-  for (int pass = 0; pass < options_.passes; ++pass) {
+  const auto gridIndex = [&](int i, int j) {
+    return static_cast<std::size_t>((j + 1) * (nx_ + 2) + (i + 1));
+  };
+  // After a wide pass one narrow pass already lands within rounding of a second.
+  const int passes = firstBand > bandHalf ? 2 : options_.passes;
+  for (int pass = 0; pass < passes; ++pass) {
+    const bool wide = pass == 0 && firstBand > bandHalf;
+    const double band = wide ? firstBand : bandHalf;
+    // Wide bands reach further along the line towards the crossing edges: sample less of it.
+    const double margin = wide ? 0.35 : options_.segmentMargin;
     Homography h;
     if (!fitHomography(current, nx_, ny_, h)) return false;
-    const auto gridIndex = [&](int i, int j) {
-      return static_cast<std::size_t>((j + 1) * (nx_ + 2) + (i + 1));
-    };
     for (int j = -1; j <= ny_; ++j) {
-      for (int i = -1; i <= nx_; ++i) grid_[gridIndex(i, j)] = apply(h, i, j);
-    }
-    if (distorted) {
-      // Back into the image, where the pixels are.
-      std::vector<cv::Point3d> rays;
-      rays.reserve(grid_.size());
-      for (const cv::Point2d& g : grid_) {
-        rays.emplace_back((g.x - camera.cx) / camera.fx, (g.y - camera.cy) / camera.fy, 1.0);
+      for (int i = -1; i <= nx_; ++i) {
+        const cv::Point2d g = apply(h, i, j);
+        grid_[gridIndex(i, j)] = distorted ? distortPixel(g) : g;  // back into the image
       }
-      cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k, dist, gridImage);
     }
-    const auto imagePoint = [&](int i, int j) {
-      return distorted ? gridImage[gridIndex(i, j)] : grid_[gridIndex(i, j)];
-    };
     local = GridRefinerReport{};
-    local.worstLineRmsPx = 0;
     const auto fit = [&](bool rowLine, int index, Line& line) {
       samples_.clear();
       const int segments = rowLine ? nx_ + 1 : ny_ + 1;
+      double expected = 0;
       for (int s = -1; s + 1 < segments; ++s) {
-        const cv::Point2d a = rowLine ? imagePoint(s, index) : imagePoint(index, s);
-        const cv::Point2d b = rowLine ? imagePoint(s + 1, index) : imagePoint(index, s + 1);
-        sampleSegment(gray, a, b, bandHalf);
+        const cv::Point2d a = rowLine ? grid_[gridIndex(s, index)] : grid_[gridIndex(index, s)];
+        const cv::Point2d b =
+            rowLine ? grid_[gridIndex(s + 1, index)] : grid_[gridIndex(index, s + 1)];
+        sampleSegment(gray, a, b, band, margin);
+        expected += (1 - 2 * margin) * std::max(std::abs(b.x - a.x), std::abs(b.y - a.y));
       }
-      undistorted_.clear();
-      if (distorted && !samples_.empty()) {
-        cv::undistortPoints(samples_, undistorted_, k, dist, cv::noArray(), k, kUndistortCriteria);
+      // A real grid line shows its edge along nearly all of its length; a line found on only
+      // part of it is another edge (the board's outline, a neighbouring line) or a blemish.
+      if (static_cast<double>(samples_.size()) < 0.6 * expected) return false;
+      if (distorted) {
+        for (cv::Point2d& p : samples_) p = undistortPixel(p);
       }
       double rms = 0;
       if (!fitLine(0, samples_.size(), line, rms)) return false;
@@ -248,18 +255,9 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
         std::max(local.maxShiftPx, static_cast<double>(cv::norm(current[n] - start_[n])));
   }
   if (report) *report = local;
-  if (local.maxShiftPx > options_.maxCornerShiftPx) return false;
-  if (distorted) {
-    std::vector<cv::Point3d> rays;
-    rays.reserve(current.size());
-    for (const cv::Point2f& p : current) {
-      rays.emplace_back((p.x - camera.cx) / camera.fx, (p.y - camera.cy) / camera.fy, 1.0);
-    }
-    std::vector<cv::Point2d> back;
-    cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k, dist, back);
-    for (std::size_t n = 0; n < back.size(); ++n) corners[n] = cv::Point2f(back[n]);
-  } else {
-    std::copy(current.begin(), current.end(), corners.begin());
+  if (local.maxShiftPx > maxShift) return false;
+  for (std::size_t n = 0; n < current.size(); ++n) {
+    corners[n] = distorted ? cv::Point2f(distortPixel(current[n])) : current[n];
   }
   return true;
 }

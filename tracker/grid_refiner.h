@@ -53,8 +53,7 @@ struct GridRefinerReport {
 /// With lens distortion the samples are undistorted before fitting and the intersections
 /// distorted back, so the returned corners are in the image like the input ones.
 ///
-/// Memory is reserved in the constructor for the board size; refine() does not allocate unless
-/// the camera has distortion (OpenCV's undistortPoints allocates).
+/// Memory is reserved in the constructor for the board size; refine() does not allocate.
 class GridRefiner {
  public:
   GridRefiner(int innerCornersX, int innerCornersY, const GridRefinerOptions& options = {});
@@ -63,8 +62,11 @@ class GridRefiner {
   /// On success they are replaced by the refined ones and true is returned; on failure (too few
   /// edge samples on a line, a line that does not fit, a corner that would move too far) they
   /// are left untouched and false is returned.
+  /// `searchHalfWidthPx` widens the first pass's band for corners that are only predicted
+  /// (tracking mode): it is clamped to 0.45 of the smallest square, and the corners may then move
+  /// that far.
   bool refine(const cv::Mat& gray, const CameraModel& camera, std::vector<cv::Point2f>& corners,
-              GridRefinerReport* report = nullptr);
+              GridRefinerReport* report = nullptr, double searchHalfWidthPx = 0);
 
  private:
   struct Line {
@@ -73,17 +75,17 @@ class GridRefiner {
   };
 
   // Samples the edge between two image points into samples_; returns how many it added.
-  int sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf);
+  int sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf,
+                    double margin);
   bool fitLine(std::size_t first, std::size_t last, Line& line, double& rms) const;
 
   int nx_;
   int ny_;
   GridRefinerOptions options_;
-  std::vector<cv::Point2d> samples_;      // edge samples of the line being fitted
-  std::vector<cv::Point2d> undistorted_;  // the same, undistorted (distortion only)
-  std::vector<Line> rows_;                // lines y = j s, j = 0..ny-1
-  std::vector<Line> cols_;                // lines x = i s, i = 0..nx-1
-  std::vector<cv::Point2d> grid_;         // grid points (i, j), i = -1..nx, j = -1..ny
+  std::vector<cv::Point2d> samples_;  // edge samples of the line being fitted
+  std::vector<Line> rows_;            // lines y = j s, j = 0..ny-1
+  std::vector<Line> cols_;            // lines x = i s, i = 0..nx-1
+  std::vector<cv::Point2d> grid_;     // grid points (i, j), i = -1..nx, j = -1..ny
   std::vector<cv::Point2f> refined_;
   std::vector<cv::Point2f> start_;
 };

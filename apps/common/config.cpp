@@ -2,6 +2,7 @@
 // The daemon's configuration file: its schema, its defaults and its validation.
 #include "apps/common/config.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -12,6 +13,7 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <toml.hpp>
 
 #include "tracker/board.h"
@@ -149,6 +151,66 @@ void readSim(TableReader& r, SimSourceConfig& s) {
   r.finish();
 }
 
+void readV4l2(TableReader& r, const toml::value& at, V4l2Settings& v) {
+  if (r.find("device") == nullptr) r.fail(at, "device", "is required (e.g. \"/dev/video0\")");
+  r.getString("device", v.device);
+  if (v.device.empty()) r.fail(*r.find("device"), "device", "must not be empty");
+  r.getInt("width", v.width, 16, 16384);
+  r.getInt("height", v.height, 16, 16384);
+  r.getDouble("fps", v.fps, 0.0, 10000.0, true);
+  r.getString("pixel_format", v.pixelFormat, {"GREY", "YUYV", "MJPG"});
+  if (v.pixelFormat == "YUYV" && v.width % 2 != 0) {
+    r.fail(*r.find("width"), "width", fmt::format("YUYV needs an even width, got {}", v.width));
+  }
+  r.getInt("buffers", v.buffers, 2, 32);
+  r.getInt("input", v.input, -1, 255);
+  r.getInt("exposure_us", v.exposureUs, 1, 10'000'000);
+  r.getInt("gain", v.gain, 0, INT32_MAX);
+  r.getInt("stall_timeout_ms", v.stallTimeoutMs, 0, 60'000);
+  if (const toml::value* ctrls = r.find("controls")) {
+    if (!ctrls->is_table()) r.fail(*ctrls, "controls", "must be a table of name = integer");
+    for (const auto& [name, value] : ctrls->as_table()) {
+      V4l2Settings::Control ctl;
+      ctl.name = name;
+      if (value.is_boolean()) {
+        ctl.value = value.as_boolean() ? 1 : 0;
+      } else if (value.is_integer()) {
+        ctl.value = value.as_integer();
+      } else {
+        r.fail(value, "controls." + name, "must be an integer or true/false");
+      }
+      v.controls.push_back(std::move(ctl));
+    }
+    // TOML tables have no order: switches to manual mode ("..._auto", "..._automatic") go first so
+    // that the manual values after them are accepted, the rest by name, for a stable order.
+    std::sort(v.controls.begin(), v.controls.end(),
+              [](const auto& a, const auto& b) { return a.name < b.name; });
+    std::stable_partition(v.controls.begin(), v.controls.end(), [](const auto& ctl) {
+      return ctl.name.find("auto") != std::string::npos;
+    });
+  }
+  r.finish();
+}
+
+void readLibcamera(TableReader& r, LibcameraSettings& l) {
+  r.getString("camera_id", l.cameraId);
+  r.getInt("width", l.width, 16, 16384);
+  r.getInt("height", l.height, 16, 16384);
+  r.getString("pixel_format", l.pixelFormat, {"GREY", "YUYV", "NV12"});
+  r.getInt("buffers", l.buffers, 2, 32);
+  r.finish();
+}
+
+// A TOML basic string: quotes and backslashes escaped.
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    if (ch == '"' || ch == '\\') out += '\\';
+    out += ch;
+  }
+  return out + "\"";
+}
+
 TargetConfig readTarget(TableReader& r, const toml::value& at) {
   TargetConfig t;
   const toml::value* id = r.find("id");
@@ -186,6 +248,22 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
     r.getDouble("status_period_s", c.statusPeriodS, 0.01, 3600.0);
     r.getDouble("max_reprojection_px", c.maxReprojectionPx, 0.0, 100.0, true);
     r.getString("log_level", c.logLevel, {"trace", "debug", "info", "warn", "error"});
+    if (const toml::value* cpus = r.find("cpu_affinity")) {
+      if (!cpus->is_array())
+        r.fail(*cpus, "cpu_affinity", "must be a list of CPU numbers, e.g. [2, 3]");
+      for (const toml::value& cpu : cpus->as_array()) {
+        if (!cpu.is_integer() || cpu.as_integer() < 0 || cpu.as_integer() >= 1024) {
+          r.fail(cpu, "cpu_affinity", "each entry must be a CPU number in 0..1023");
+        }
+        const int n = static_cast<int>(cpu.as_integer());
+        for (const int other : c.cpuAffinity) {
+          if (other == n) r.fail(cpu, "cpu_affinity", fmt::format("CPU {} listed twice", n));
+        }
+        c.cpuAffinity.push_back(n);
+      }
+    }
+    r.getInt("sched_priority", c.schedPriority, 0, 99);
+    r.getBool("lock_memory", c.lockMemory);
     r.finish();
   }
   if (const toml::value* cam = top.find("camera")) {
@@ -207,11 +285,30 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
     std::string kind = "sim";
     const toml::value* k = r.find("kind");
     if (k == nullptr) r.fail(*src, "kind", "is required");
-    r.getString("kind", kind, {"sim"});
-    c.source = SourceKind::kSim;
+    r.getString("kind", kind, {"sim", "v4l2", "libcamera"});
+    c.source = kind == "v4l2"        ? SourceKind::kV4l2
+               : kind == "libcamera" ? SourceKind::kLibcamera
+                                     : SourceKind::kSim;
+    // Only the table of the chosen kind is read; another one is refused rather than ignored.
+    for (const char* other : {"sim", "v4l2", "libcamera"}) {
+      if (const toml::value* t = r.find(other); t != nullptr && kind != other) {
+        r.fail(*t, other,
+               fmt::format("is only read when kind = \"{}\" (kind is \"{}\")", other, kind));
+      }
+    }
     if (const toml::value* sim = r.find("sim")) {
       TableReader s(*sim, "source.sim", file);
       readSim(s, c.sim);
+    }
+    if (c.source == SourceKind::kV4l2) {
+      const toml::value* v = r.find("v4l2");
+      if (v == nullptr) r.fail(*src, "v4l2", "is required with kind = \"v4l2\" (device = ...)");
+      TableReader s(*v, "source.v4l2", file);
+      readV4l2(s, *v, c.v4l2);
+    }
+    if (const toml::value* lc = r.find("libcamera")) {
+      TableReader s(*lc, "source.libcamera", file);
+      readLibcamera(s, c.libcamera);
     }
     r.finish();
   }
@@ -280,24 +377,50 @@ std::string formatConfig(const DaemonConfig& c) {
   out += fmt::format("# effective configuration of {}\n", c.path);
   out += fmt::format(
       "[daemon]\ncamera_id = {}\nstatus_period_s = {}\nmax_reprojection_px = {}\n"
-      "log_level = \"{}\"\n\n",
-      c.cameraId, c.statusPeriodS, c.maxReprojectionPx, c.logLevel);
+      "log_level = \"{}\"\ncpu_affinity = [{}]\nsched_priority = {}\nlock_memory = {}\n\n",
+      c.cameraId, c.statusPeriodS, c.maxReprojectionPx, c.logLevel, fmt::join(c.cpuAffinity, ", "),
+      c.schedPriority, c.lockMemory);
   if (!c.calibrationPath.empty()) {
     out += fmt::format("[camera]\ncalibration = \"{}\"\n\n", c.calibrationPath);
   } else {
     out += "[camera]\n# calibration: none, the synthetic camera's exact intrinsics are used\n\n";
   }
+  if (c.source == SourceKind::kV4l2) {
+    const V4l2Settings& v = c.v4l2;
+    out += fmt::format(
+        "[source]\nkind = \"v4l2\"\n\n[source.v4l2]\ndevice = {}\nwidth = {}\nheight = {}\n"
+        "fps = {}\npixel_format = \"{}\"\nbuffers = {}\ninput = {}\n",
+        quoted(v.device), v.width, v.height, v.fps, v.pixelFormat, v.buffers, v.input);
+    out += v.exposureUs >= 0 ? fmt::format("exposure_us = {}\n", v.exposureUs)
+                             : "# exposure_us: not set, the camera's automatic exposure\n";
+    out += v.gain >= 0 ? fmt::format("gain = {}\n", v.gain)
+                       : "# gain: not set, the camera's own gain\n";
+    out += fmt::format("stall_timeout_ms = {}\n", v.stallTimeoutMs);
+    if (!v.controls.empty()) {
+      out += "\n[source.v4l2.controls]\n";
+      for (const auto& ctl : v.controls)
+        out += fmt::format("{} = {}\n", quoted(ctl.name), ctl.value);
+    }
+    out += "\n";
+  } else if (c.source == SourceKind::kLibcamera) {
+    const LibcameraSettings& l = c.libcamera;
+    out += fmt::format(
+        "[source]\nkind = \"libcamera\"\n\n[source.libcamera]\ncamera_id = {}\nwidth = {}\n"
+        "height = {}\npixel_format = \"{}\"\nbuffers = {}\n\n",
+        quoted(l.cameraId), l.width, l.height, l.pixelFormat, l.buffers);
+  }
   const SimSourceConfig& s = c.sim;
-  out += "[source]\nkind = \"sim\"\n\n[source.sim]\n";
-  out += fmt::format(
-      "width = {}\nheight = {}\nvertical_fov_deg = {}\nfps = {}\nrealtime = {}\nmotion = \"{}\"\n"
-      "distance_m = {}\ndepth_amplitude_m = {}\nlateral_amplitude_m = {}\nmax_tilt_deg = "
-      "{}\nmax_roll_deg = {}\n"
-      "period_s = {}\nroll_deg = {}\npitch_deg = {}\nyaw_deg = {}\noffset_x_m = {}\n"
-      "offset_y_m = {}\nframes = {}\nbackground = \"{}\"\n\n",
-      s.width, s.height, s.verticalFovDeg, s.fps, s.realtime, s.motion, s.distanceM,
-      s.depthAmplitudeM, s.lateralAmplitudeM, s.maxTiltDeg, s.maxRollDeg, s.periodS, s.rollDeg,
-      s.pitchDeg, s.yawDeg, s.offsetXM, s.offsetYM, s.frames, s.background);
+  if (c.source == SourceKind::kSim) out += "[source]\nkind = \"sim\"\n\n[source.sim]\n";
+  if (c.source == SourceKind::kSim)
+    out += fmt::format(
+        "width = {}\nheight = {}\nvertical_fov_deg = {}\nfps = {}\nrealtime = {}\nmotion = \"{}\"\n"
+        "distance_m = {}\ndepth_amplitude_m = {}\nlateral_amplitude_m = {}\nmax_tilt_deg = "
+        "{}\nmax_roll_deg = {}\n"
+        "period_s = {}\nroll_deg = {}\npitch_deg = {}\nyaw_deg = {}\noffset_x_m = {}\n"
+        "offset_y_m = {}\nframes = {}\nbackground = \"{}\"\n\n",
+        s.width, s.height, s.verticalFovDeg, s.fps, s.realtime, s.motion, s.distanceM,
+        s.depthAmplitudeM, s.lateralAmplitudeM, s.maxTiltDeg, s.maxRollDeg, s.periodS, s.rollDeg,
+        s.pitchDeg, s.yawDeg, s.offsetXM, s.offsetYM, s.frames, s.background);
   for (const TargetConfig& t : c.targets) {
     out += fmt::format(
         "[[target]]\nid = {}\nkind = \"{}\"\ninner_corners = [{}, {}]\nsquare_size_m = {}\n"

@@ -9,7 +9,7 @@
 
 namespace edgetrack {
 
-enum class SourceKind { kSim };
+enum class SourceKind { kSim, kV4l2, kLibcamera };
 
 struct SimSourceConfig {
   int width = 1920;
@@ -28,6 +28,35 @@ struct SimSourceConfig {
   double offsetXM = 0, offsetYM = 0;             ///< static: board centre off the optical axis
   uint64_t frames = 0;                           ///< stop after this many frames; 0 = never
   std::string background = "sky";                ///< "sky" or "flat"
+};
+
+/// [source.v4l2]: a V4L2 camera (USB webcams, most CSI bridges with a V4L2 driver).
+struct V4l2Settings {
+  std::string device;  ///< required: /dev/videoN, a /dev/v4l/by-id name, or card name / bus info
+  int width = 640;     ///< pixels; must match the calibration's image size
+  int height = 480;
+  double fps = 30.0;                 ///< requested; the driver picks the nearest it offers
+  std::string pixelFormat = "GREY";  ///< "GREY", "YUYV" or "MJPG"
+  int buffers = 4;                   ///< mmap ring size (2..32)
+  int input = -1;                    ///< VIDIOC_S_INPUT index; -1 leaves the driver's
+  int64_t exposureUs = -1;           ///< >= 0: auto exposure off, this exposure (microseconds)
+  int64_t gain = -1;                 ///< >= 0: auto gain off, this gain (the driver's units)
+  int stallTimeoutMs = 0;            ///< no frame this long: restart; 0: 5 frame periods, >= 0.5 s
+  struct Control {
+    std::string name;  ///< a control's name as v4l2-ctl or list-cameras prints it
+    int64_t value = 0;
+  };
+  /// [source.v4l2.controls]: mode switches (names with "auto") first, then by name.
+  std::vector<Control> controls;
+};
+
+/// [source.libcamera]: a camera through libcamera (CSI cameras on embedded boards).
+struct LibcameraSettings {
+  std::string cameraId;  ///< libcamera's id; empty: the first camera
+  int width = 640;       ///< pixels
+  int height = 480;
+  std::string pixelFormat = "GREY";  ///< "GREY" (R8), "YUYV", or "NV12" (its luma is used)
+  int buffers = 4;
 };
 
 struct TargetConfig {
@@ -52,11 +81,18 @@ struct DaemonConfig {
   std::string calibrationPath;  ///< camera YAML; empty: the synthetic camera's exact intrinsics
   SourceKind source = SourceKind::kSim;
   SimSourceConfig sim;
+  V4l2Settings v4l2;
+  LibcameraSettings libcamera;
   std::vector<TargetConfig> targets;
   LcmConfig lcm;
   double statusPeriodS = 1.0;
   double maxReprojectionPx = 1.0;  ///< poses with a larger RMS reprojection error are not published
   std::string logLevel = "info";
+  // Optional real-time settings, applied by edgetrackd at start and on reload (see
+  // config/edgetrackd.toml and README.md, "Real time"); the defaults change nothing.
+  std::vector<int> cpuAffinity;  ///< CPUs the daemon may run on; empty: any
+  int schedPriority = 0;         ///< 1..99: SCHED_FIFO at that priority; 0: normal scheduling
+  bool lockMemory = false;       ///< mlockall(MCL_CURRENT | MCL_FUTURE): no page faults to disk
 };
 
 /// Reads and validates a configuration file. On failure returns nullopt and sets *error to a

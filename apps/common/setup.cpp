@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "capture/libcamera_source.h"
+#include "capture/v4l2_source.h"
 #include "sim_source/sim_source.h"
 #include "tracker/board.h"
 #include "tracker/camera_file.h"
@@ -49,6 +51,48 @@ std::shared_ptr<const Trajectory> trajectoryOf(const SimSourceConfig& s,
   return std::make_shared<ScriptedTrajectory>(p);
 }
 
+PixelFormat pixelFormatOf(const std::string& fourcc) {
+  if (fourcc == "YUYV") return PixelFormat::kYuyv;
+  if (fourcc == "MJPG") return PixelFormat::kMjpeg;
+  return PixelFormat::kGray8;
+}
+
+// The camera sources, wrapped so that a camera that is absent or unplugged is waited for.
+std::unique_ptr<FrameSource> makeCameraSource(const DaemonConfig& config, std::string* error) {
+  if (config.source == SourceKind::kV4l2) {
+    const V4l2Settings& v = config.v4l2;
+    V4l2SourceConfig vc;
+    vc.device = v.device;
+    vc.width = v.width;
+    vc.height = v.height;
+    vc.fps = v.fps;
+    vc.format = pixelFormatOf(v.pixelFormat);
+    vc.bufferCount = v.buffers;
+    vc.input = v.input;
+    vc.exposureUs = v.exposureUs;
+    vc.gain = v.gain;
+    vc.stallTimeoutMs = v.stallTimeoutMs;
+    for (const auto& ctl : v.controls) vc.controls.push_back({ctl.name, ctl.value});
+    auto source = V4l2Source::create(std::move(vc), error);
+    if (!source) return nullptr;
+    V4l2Source* raw = source.get();
+    return std::make_unique<SupervisedSource>(std::move(source),
+                                              [raw] { return raw->lastError(); });
+  }
+  const LibcameraSettings& l = config.libcamera;
+  LibcameraSourceConfig lc;
+  lc.cameraId = l.cameraId;
+  lc.width = l.width;
+  lc.height = l.height;
+  lc.format = l.pixelFormat == "YUYV" ? PixelFormat::kYuyv : PixelFormat::kGray8;
+  lc.nv12Luma = l.pixelFormat == "NV12";
+  lc.bufferCount = l.buffers;
+  auto source = LibcameraSource::create(std::move(lc), error);
+  if (!source) return nullptr;
+  LibcameraSource* raw = source.get();
+  return std::make_unique<SupervisedSource>(std::move(source), [raw] { return raw->lastError(); });
+}
+
 }  // namespace
 
 CameraModel simCamera(const SimSourceConfig& sim) {
@@ -59,6 +103,16 @@ std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, st
   auto parts = std::make_unique<PipelineParts>();
   const SimSourceConfig& s = config.sim;
   const CameraModel rendered = simCamera(s);
+  const bool camera = config.source != SourceKind::kSim;
+  if (camera && config.calibrationPath.empty()) {
+    if (error) {
+      *error = fmt::format(
+          "{}: camera.calibration: is required with a real camera (source.kind = "
+          "\"{}\"): poses need its intrinsics",
+          config.path, config.source == SourceKind::kV4l2 ? "v4l2" : "libcamera");
+    }
+    return nullptr;
+  }
   if (config.calibrationPath.empty()) {
     parts->camera = rendered;
   } else {
@@ -78,6 +132,9 @@ std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, st
     const BoardSpec spec{t.innerCornersX, t.innerCornersY, t.squareSizeM};
     CheckerboardOptions options;
     options.maxReprojectionErrorPx = config.maxReprojectionPx;
+    // A frame never waits longer than this for the full search (OpenCV's can take minutes on a
+    // noisy frame); the search goes on beside the pipeline and its result seeds tracking.
+    options.searchBudgetMs = 40;
     auto tracker = CheckerboardTracker::create(t.id, spec, options, error);
     if (!tracker) {
       if (error) *error = fmt::format("{}: target {}: {}", config.path, t.id, *error);
@@ -90,8 +147,26 @@ std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, st
     st.trajectory = trajectoryOf(s, st.board);
     sc.targets.push_back(std::move(st));
   }
-  parts->source = SimSource::create(std::move(sc), error);
-  if (!parts->source) return nullptr;
+  if (camera) {
+    // A frame of another size than the calibration's is never posed (the tracker refuses it and
+    // the status says CALIBRATION_MISMATCH); a configuration that asks for one is refused here.
+    const int w = config.source == SourceKind::kV4l2 ? config.v4l2.width : config.libcamera.width;
+    const int h = config.source == SourceKind::kV4l2 ? config.v4l2.height : config.libcamera.height;
+    if (w != parts->camera.width || h != parts->camera.height) {
+      if (error) {
+        *error = fmt::format(
+            "{}: the source is configured for {}x{} but the calibration {} is for {}x{}",
+            config.path, w, h, config.calibrationPath, parts->camera.width, parts->camera.height);
+      }
+      return nullptr;
+    }
+    parts->source = makeCameraSource(config, error);
+    if (!parts->source) return nullptr;
+    parts->supervisor = static_cast<SupervisedSource*>(parts->source.get());
+  } else {
+    parts->source = SimSource::create(std::move(sc), error);
+    if (!parts->source) return nullptr;
+  }
   parts->tracker = Tracker::create(parts->camera, std::move(targets), error);
   if (!parts->tracker) return nullptr;
   return parts;

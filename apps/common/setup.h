@@ -6,6 +6,7 @@
 #include <string>
 
 #include "apps/common/config.h"
+#include "apps/common/source_supervisor.h"
 #include "capture/frame_source.h"
 #include "common/camera_model.h"
 #include "tracker/tracker.h"
@@ -16,6 +17,9 @@ struct PipelineParts {
   CameraModel
       camera;  ///< what the tracker uses: the calibration file's, or the renderer's exact one
   std::unique_ptr<FrameSource> source;
+  /// For cameras (v4l2, libcamera): `source` itself, which reopens a lost camera; the frame loop
+  /// asks it which state to report (SupervisedSource::reportedState). nullptr for the sim.
+  SupervisedSource* supervisor = nullptr;
   std::unique_ptr<Tracker> tracker;
 };
 

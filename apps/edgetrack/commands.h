@@ -13,5 +13,8 @@ using CommandRunner = std::function<int()>;
 CommandRunner addMonitorCommand(CLI::App& app);
 CommandRunner addPoseCommand(CLI::App& app);
 CommandRunner addRenderCommand(CLI::App& app);
+CommandRunner addBenchCommand(CLI::App& app);
+CommandRunner addSpyCommand(CLI::App& app);
+CommandRunner addLog2CsvCommand(CLI::App& app);
 
 }  // namespace edgetrack

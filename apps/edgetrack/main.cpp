@@ -1,11 +1,17 @@
 // SPDX-License-Identifier: Apache-2.0
-// edgetrack: the command-line tool (monitor, pose, render).
+// edgetrack: the command-line tool (monitor, pose, render, spy, log2csv, sweep, calibrate).
 #include <map>
 #include <string>
 
 #include "apps/common/exit_codes.h"
 #include "apps/common/heap.h"
 #include "apps/edgetrack/commands.h"
+
+namespace edgetrack {
+CommandRunner addSweepCommand(CLI::App& app);        // sweep_command.cpp
+CommandRunner addCalibrateCommand(CLI::App& app);    // calibrate_command.cpp
+CommandRunner addListCamerasCommand(CLI::App& app);  // list_cameras_command.cpp
+}  // namespace edgetrack
 
 int main(int argc, char** argv) {
   using namespace edgetrack;
@@ -21,6 +27,12 @@ int main(int argc, char** argv) {
   add(addMonitorCommand);
   add(addPoseCommand);
   add(addRenderCommand);
+  add(addBenchCommand);
+  add(addSweepCommand);
+  add(addCalibrateCommand);
+  add(addSpyCommand);
+  add(addLog2CsvCommand);
+  add(addListCamerasCommand);
   CLI11_PARSE(app, argc, argv);
   for (auto& [sub, run] : runners) {
     if (sub->parsed()) return run();

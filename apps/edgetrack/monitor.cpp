@@ -24,6 +24,7 @@
 #include "edgetrack/lcmt_truth.hpp"
 #include "transport/decode.h"
 #include "transport/lcm_bus.h"
+#include "transport/status_names.h"
 
 namespace edgetrack {
 namespace {
@@ -46,26 +47,6 @@ struct MonitorOptions {
 
 std::atomic<bool> gStop{false};
 void onSignal(int) { gStop = true; }
-
-const char* stateName(int8_t s) {
-  switch (s) {
-    case lcmt_status::STATE_STARTING:
-      return "STARTING";
-    case lcmt_status::STATE_RUNNING:
-      return "RUNNING";
-    case lcmt_status::STATE_WAITING_FOR_CAMERA:
-      return "WAITING_FOR_CAMERA";
-    case lcmt_status::STATE_CAMERA_LOST:
-      return "CAMERA_LOST";
-    case lcmt_status::STATE_CALIBRATION_MISMATCH:
-      return "CALIBRATION_MISMATCH";
-    case lcmt_status::STATE_STOPPING:
-      return "STOPPING";
-    case lcmt_status::STATE_ERROR:
-      return "ERROR";
-  }
-  return "INVALID";
-}
 
 Pose poseOf(const double p[3], const double q[4]) {
   Pose out;

@@ -6,11 +6,13 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <string>
 
-#include <spdlog/sinks/stdout_color_sinks.h>
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -19,103 +21,242 @@
 #include "apps/common/heap.h"
 #include "apps/common/pipeline.h"
 #include "apps/common/setup.h"
+#include "apps/edgetrackd/logging.h"
+#include "apps/edgetrackd/notifier.h"
+#include "apps/edgetrackd/realtime.h"
+#include "apps/edgetrackd/session.h"
+#include "apps/edgetrackd/watchdog.h"
 #include "common/clock.h"
-#include "transport/lcm_bus.h"
 
 namespace edgetrack {
 namespace {
 
-// Blocks the termination signals and returns a signalfd for them, so that shutdown is one more
-// event the frame loop looks at rather than an asynchronous handler racing it.
-int makeSignalFd() {
-  sigset_t mask;
-  sigemptyset(&mask);
-  sigaddset(&mask, SIGINT);
-  sigaddset(&mask, SIGTERM);
-  if (pthread_sigmask(SIG_BLOCK, &mask, nullptr) != 0) return -errno;
-  const int fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
-  return fd < 0 ? -errno : fd;
+struct Options {
+  std::string configPath;
+  std::string logLevel;  ///< from the command line; overrides the file's, also after a reload
+  // Test-only (hidden from --help): after this many frames the loop stops iterating, as a hung
+  // pipeline would, but still answers SIGTERM, so a test can watch the watchdog pings stop.
+  uint64_t testStallAfterFrames = 0;
+};
+
+// Owns the signalfd; signals stay blocked for the process's life.
+class SignalFd {
+ public:
+  // Blocks SIGINT, SIGTERM and SIGHUP and reads them from a signalfd, so that shutdown and reload
+  // are events the frame loop looks at rather than asynchronous handlers racing it.
+  static int open(SignalFd* out) {
+    sigset_t mask;
+    sigemptyset(&mask);
+    sigaddset(&mask, SIGINT);
+    sigaddset(&mask, SIGTERM);
+    sigaddset(&mask, SIGHUP);
+    if (pthread_sigmask(SIG_BLOCK, &mask, nullptr) != 0) return -errno;
+    const int fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
+    if (fd < 0) return -errno;
+    out->fd_ = fd;
+    return 0;
+  }
+  SignalFd() = default;
+  SignalFd(const SignalFd&) = delete;
+  SignalFd& operator=(const SignalFd&) = delete;
+  ~SignalFd() {
+    if (fd_ >= 0) close(fd_);
+  }
+  int fd() const { return fd_; }
+
+  // The signal number if one is pending, else 0.
+  int pending() const {
+    signalfd_siginfo info{};
+    const ssize_t n = read(fd_, &info, sizeof(info));
+    return n == static_cast<ssize_t>(sizeof(info)) ? static_cast<int>(info.ssi_signo) : 0;
+  }
+
+  // Blocks until a signal arrives and returns it.
+  int wait() const {
+    for (;;) {
+      pollfd p{fd_, POLLIN, 0};
+      if (poll(&p, 1, -1) < 0 && errno != EINTR) return 0;
+      if (const int sig = pending(); sig != 0) return sig;
+    }
+  }
+
+ private:
+  int fd_ = -1;
+};
+
+void setLogLevel(const Options& options, const DaemonConfig& config) {
+  spdlog::set_level(
+      spdlog::level::from_str(options.logLevel.empty() ? config.logLevel : options.logLevel));
 }
 
-// Returns the signal number if a termination signal is pending, else 0.
-int pendingSignal(int fd) {
-  signalfd_siginfo info{};
-  const ssize_t n = read(fd, &info, sizeof(info));
-  return n == static_cast<ssize_t>(sizeof(info)) ? static_cast<int>(info.ssi_signo) : 0;
+// Applies the real-time settings; returns false when the configuration names CPUs this machine
+// does not have (a configuration error), true otherwise (refusals for lack of permission are
+// logged as warnings: the daemon runs without them).
+bool applyRealtimeSettings(const DaemonConfig& config) {
+  bool ok = true;
+  for (const RealtimeOutcome& o : applyRealtime(config)) {
+    if (o.rc == 0) {
+      spdlog::info("{}: {}", config.path, o.message);
+    } else if (o.rc == -EINVAL) {
+      spdlog::error("{}: {}: {}", config.path, o.setting, o.message);
+      ok = false;
+    } else {
+      spdlog::warn("{}: {}: {}", config.path, o.setting, o.message);
+    }
+  }
+  return ok;
 }
 
-int runDaemon(const DaemonConfig& config) {
-  const int sfd = makeSignalFd();
-  if (sfd < 0) {
-    spdlog::error("cannot set up signal handling: {}", std::strerror(-sfd));
-    return kExitRuntime;
-  }
-
-  std::string error;
-  auto parts = buildPipelineParts(config, &error);
-  if (!parts) {
-    spdlog::error("{}", error);
-    close(sfd);
-    return kExitConfig;
-  }
-  auto bus = LcmBus::create(config.lcm.url, &error);
-  if (!bus) {
-    spdlog::error("LCM: {}", error);
-    close(sfd);
-    return kExitRuntime;
-  }
-  Publisher publisher(
-      *bus,
-      PublisherChannels{config.lcm.poseChannel, config.lcm.statusChannel, config.lcm.truthChannel},
-      config.cameraId);
-  PipelineOptions options;
-  options.cameraId = config.cameraId;
-  options.statusPeriodUs = static_cast<int64_t>(config.statusPeriodS * 1e6);
-  options.maxReprojectionPx = config.maxReprojectionPx;
-  Pipeline pipeline(*parts->source, *parts->tracker, publisher, options);
-
-  if (const int rc = parts->source->start(); rc < 0) {
-    spdlog::error("source {}: cannot start: {}", parts->source->describe(), std::strerror(-rc));
-    pipeline.setState(lcmt_status::STATE_ERROR);
-    pipeline.publishStatusIfDue(monotonicUtime(), true);
-    close(sfd);
-    return kExitRuntime;
-  }
-  const SourceInfo info = parts->source->info();
+void logRunning(Session& s) {
+  const DaemonConfig& c = s.config();
+  const SourceInfo info = s.source().info();
   spdlog::info("running: source {} {}x{} {} at {} fps, {} target(s), LCM {}, channels {} {} {}",
-               parts->source->describe(), info.width, info.height, pixelFormatName(info.format),
-               info.nominalFps, config.targets.size(), config.lcm.url, config.lcm.poseChannel,
-               config.lcm.statusChannel, config.lcm.truthChannel);
+               s.source().describe(), info.width, info.height, pixelFormatName(info.format),
+               info.nominalFps, c.targets.size(), c.lcm.url, c.lcm.poseChannel, c.lcm.statusChannel,
+               c.lcm.truthChannel);
+}
+
+// Builds and starts a session from a validated configuration. Returns nullptr with *error and
+// *exitCode set.
+std::unique_ptr<Session> startSession(const DaemonConfig& config, std::string* error,
+                                      int* exitCode) {
+  auto parts = buildPipelineParts(config, error);
+  if (!parts) {
+    *exitCode = kExitConfig;
+    return nullptr;
+  }
+  return Session::start(config, std::move(parts), error, exitCode);
+}
+
+// SIGHUP: re-reads the file the daemon was started with. A file that does not validate is
+// refused and the running pipeline is not touched. A valid one replaces the pipeline (the source
+// is stopped first: a camera cannot be opened twice); if the new one cannot start, the previous
+// configuration is started again. Returns 0, or the exit code when neither could start.
+int reload(const Options& options, SystemdNotifier& notifier, std::unique_ptr<Session>& session) {
+  notifier.reloading(static_cast<uint64_t>(monotonicUtime()));
+  spdlog::info("SIGHUP: reloading {}", options.configPath);
+  std::string error;
+  const auto config = loadConfig(options.configPath, &error);
+  std::unique_ptr<PipelineParts> parts;
+  if (config) parts = buildPipelineParts(*config, &error);
+  if (!config || !parts) {
+    spdlog::error("reload refused, the running configuration stays in use: {}", error);
+    notifier.ready(session->statusLine(monotonicUtime()) + "; last reload refused (see log)");
+    return 0;
+  }
+  const DaemonConfig previous = session->config();
+  session->pipeline().setState(lcmt_status::STATE_STOPPING);
+  session->pipeline().publishStatusIfDue(monotonicUtime(), true);
+  session.reset();
 
   int exitCode = kExitOk;
-  pipeline.publishStatusIfDue(monotonicUtime(), true);
+  if (applyRealtimeSettings(*config)) {
+    session = Session::start(*config, std::move(parts), &error, &exitCode);
+  } else {
+    error = "cpu_affinity names no CPU of this machine";
+  }
+  if (!session) {
+    spdlog::error("reload: the new configuration cannot start ({}); going back to the previous one",
+                  error);
+    applyRealtimeSettings(previous);
+    session = startSession(previous, &error, &exitCode);
+    if (!session) {
+      spdlog::error("the previous configuration cannot start either: {}", error);
+      notifier.stopping(fmt::format("ERROR: {}", error));
+      return exitCode == kExitOk ? kExitRuntime : exitCode;
+    }
+  } else {
+    setLogLevel(options, *config);
+    spdlog::info("reloaded {}", options.configPath);
+  }
+  logRunning(*session);
+  session->pipeline().publishStatusIfDue(monotonicUtime(), true);
+  notifier.ready(session->statusLine(monotonicUtime()));
+  return 0;
+}
+
+int runDaemon(const Options& options, const DaemonConfig& initial, const SignalFd& signals) {
+  SystemdNotifier notifier;
+  ProgressWatchdog watchdog(notifier.watchdogUsec());
+  if (watchdog.enabled()) {
+    spdlog::info("systemd watchdog: {} ms, pinged every {} ms while frames flow",
+                 notifier.watchdogUsec() / 1000, watchdog.pingPeriodUsec() / 1000);
+  }
+
+  if (!applyRealtimeSettings(initial)) return kExitConfig;
+  std::string error;
+  int exitCode = kExitOk;
+  std::unique_ptr<Session> session = startSession(initial, &error, &exitCode);
+  if (!session) {
+    spdlog::error("{}", error);
+    notifier.stopping(fmt::format("ERROR: {}", error));
+    return exitCode;
+  }
+  logRunning(*session);
+  session->pipeline().publishStatusIfDue(monotonicUtime(), true);
+  notifier.ready(session->statusLine(monotonicUtime()));
+
+  int64_t nextStatusLineUtime = monotonicUtime();
   for (;;) {
-    if (const int sig = pendingSignal(sfd); sig != 0) {
+    if (const int sig = signals.pending(); sig == SIGHUP) {
+      exitCode = reload(options, notifier, session);
+      if (exitCode != kExitOk) return exitCode;
+      continue;
+    } else if (sig != 0) {
+      spdlog::info("received {}, stopping", strsignal(sig));
+      break;
+    }
+    Pipeline& pipeline = session->pipeline();
+    if (options.testStallAfterFrames > 0 &&
+        pipeline.framesProcessed() >= options.testStallAfterFrames) {
+      spdlog::warn("--test-stall-after-frames: the frame loop stalls now (test only)");
+      const int sig = signals.wait();
       spdlog::info("received {}, stopping", strsignal(sig));
       break;
     }
     // The timeout bounds how long a signal waits when no frames come.
     const int rc = pipeline.step(100);
     if (rc == -EPIPE) {
-      spdlog::info("source {} ended after {} frames", parts->source->describe(),
+      spdlog::info("source {} ended after {} frames", session->source().describe(),
                    pipeline.framesProcessed());
       break;
     }
+    // A camera that went away (or is not there yet) is the supervisor's: its dequeue says "no
+    // frame" while it reopens with backoff, no pose is published, and the status channel and
+    // STATUS= line say CAMERA_LOST or WAITING_FOR_CAMERA; the watchdog keeps being fed.
+    if (SupervisedSource* supervisor = session->supervisor()) {
+      pipeline.setState(supervisor->reportedState(pipeline.state()));
+    }
     if (rc < 0 && rc != -EAGAIN) {
-      spdlog::error("source {}: {}", parts->source->describe(), std::strerror(-rc));
+      spdlog::error("source {}: {}", session->source().describe(), std::strerror(-rc));
       pipeline.setState(lcmt_status::STATE_ERROR);
       exitCode = kExitRuntime;
       break;
     }
-    pipeline.publishStatusIfDue(monotonicUtime());
+    const int64_t now = monotonicUtime();
+    // An iteration came back (a frame, or a dequeue timeout): the loop is alive.
+    if (watchdog.onProgress(now)) notifier.watchdogPing();
+    pipeline.publishStatusIfDue(now);
+    if (now >= nextStatusLineUtime + static_cast<int64_t>(session->config().statusPeriodS * 1e6)) {
+      notifier.status(session->statusLine(now));
+      nextStatusLineUtime = now;
+    }
   }
+  Pipeline& pipeline = session->pipeline();
   if (exitCode == kExitOk) pipeline.setState(lcmt_status::STATE_STOPPING);
+  notifier.stopping(exitCode == kExitOk ? "stopping" : "ERROR: source failed, stopping");
   pipeline.publishStatusIfDue(monotonicUtime(), true);
-  parts->source->stop();
-  spdlog::info("stopped: {} frames, {} poses published", pipeline.framesProcessed(),
-               pipeline.posesPublished());
-  close(sfd);
+  const uint64_t frames = pipeline.framesProcessed();
+  const uint64_t poses = pipeline.posesPublished();
+  session.reset();
+  spdlog::info("stopped: {} frames, {} poses published", frames, poses);
   return exitCode;
+}
+
+// Configuration errors go through the logger so journald files them at priority "err".
+int refuseConfig(const std::string& error) {
+  spdlog::error("edgetrackd: invalid configuration:\n{}", error);
+  return kExitConfig;
 }
 
 }  // namespace
@@ -125,45 +266,47 @@ int main(int argc, char** argv) {
   using namespace edgetrack;
   configureHeapForFrames();
   CLI::App app{"edgetrackd: camera frames in, 6-DoF poses of patterned targets out over LCM"};
-  std::string configPath;
+  Options options;
   std::string checkPath;
-  std::string logLevel;
-  app.add_option("-c,--config", configPath, "configuration file (TOML)");
+  app.add_option("-c,--config", options.configPath,
+                 "configuration file (TOML); SIGHUP re-reads it");
   app.add_option("--check-config", checkPath,
                  "validate FILE, print the effective configuration and exit");
-  app.add_option("--log-level", logLevel, "trace, debug, info, warn or error (overrides the file)")
+  app.add_option("--log-level", options.logLevel,
+                 "trace, debug, info, warn or error (overrides the file)")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+  // Test-only, hidden from --help (an empty group): see Options::testStallAfterFrames.
+  app.add_option("--test-stall-after-frames", options.testStallAfterFrames,
+                 "TEST ONLY: stall the frame loop after N frames")
+      ->group("");
   app.set_version_flag("--version", std::string("edgetrackd ") + EDGETRACK_VERSION);
   CLI11_PARSE(app, argc, argv);
 
-  auto logger = spdlog::stderr_color_mt("edgetrackd");
-  spdlog::set_default_logger(logger);
-  spdlog::set_pattern("%^%l%$ %v");
+  // Before any thread exists (the logger's writer, LCM's, Mesa's): threads inherit the blocked
+  // mask, so SIGTERM and SIGHUP reach only the signalfd.
+  SignalFd signals;
+  const int signalRc = SignalFd::open(&signals);
+  const auto logging = setUpDaemonLogging(stderrIsJournal());
+  if (signalRc < 0) {
+    spdlog::error("cannot set up signal handling: {}", std::strerror(-signalRc));
+    return kExitRuntime;
+  }
 
   if (!checkPath.empty()) {
     std::string error;
     const auto config = loadConfig(checkPath, &error);
-    if (!config) {
-      std::fprintf(stderr, "edgetrackd: invalid configuration:\n%s\n", error.c_str());
-      return kExitConfig;
-    }
-    if (auto parts = buildPipelineParts(*config, &error); !parts) {
-      std::fprintf(stderr, "edgetrackd: invalid configuration:\n%s\n", error.c_str());
-      return kExitConfig;
-    }
+    if (!config) return refuseConfig(error);
+    if (auto parts = buildPipelineParts(*config, &error); !parts) return refuseConfig(error);
     std::fputs(formatConfig(*config).c_str(), stdout);
     return kExitOk;
   }
-  if (configPath.empty()) {
-    std::fprintf(stderr, "edgetrackd: --config FILE is required (see --help)\n");
+  if (options.configPath.empty()) {
+    spdlog::error("edgetrackd: --config FILE is required (see --help)");
     return kExitUsage;
   }
   std::string error;
-  const auto config = loadConfig(configPath, &error);
-  if (!config) {
-    std::fprintf(stderr, "edgetrackd: invalid configuration:\n%s\n", error.c_str());
-    return kExitConfig;
-  }
-  spdlog::set_level(spdlog::level::from_str(logLevel.empty() ? config->logLevel : logLevel));
-  return runDaemon(*config);
+  const auto config = loadConfig(options.configPath, &error);
+  if (!config) return refuseConfig(error);
+  setLogLevel(options, *config);
+  return runDaemon(options, *config, signals);
 }

@@ -1,6 +1,17 @@
 # SPDX-License-Identifier: Apache-2.0
 edgetrack_add_test(apps_config_test SOURCES config_test.cpp LIBS edgetrack_app LABEL apps)
 edgetrack_add_test(apps_pipeline_test SOURCES pipeline_test.cpp LIBS edgetrack_app LABEL apps)
+edgetrack_add_test(apps_source_supervisor_test SOURCES source_supervisor_test.cpp
+                   LIBS edgetrack_app LABEL apps)
+
+# The allocation test interposes malloc, so it is one process, run inside a private network
+# namespace (its last case publishes over real LCM UDP multicast).
+add_executable(apps_allocation_test allocation_test.cpp)
+target_link_libraries(apps_allocation_test PRIVATE edgetrack_app edgetrack_alloc_counter GTest::gtest
+                                                   GTest::gtest_main)
+add_test(NAME apps_allocation_test
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tools/netns-run.sh $<TARGET_FILE:apps_allocation_test>)
+set_tests_properties(apps_allocation_test PROPERTIES LABELS "apps" TIMEOUT 300)
 
 # Whole-program tests: they run the built programs as a user would.
 set(tools_env "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edgetrack>;"

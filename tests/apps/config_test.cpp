@@ -128,5 +128,139 @@ TEST(ConfigTest, CalibrationPathIsRelativeToTheConfigFile) {
   EXPECT_EQ(dut_->calibrationPath, "/etc/edgetrack/cam.yaml");
 }
 
+// --- [source] kind = "v4l2" and "libcamera" (issue 5) ---
+
+constexpr const char* kV4l2 = R"(
+[camera]
+calibration = "cam.yaml"
+[source]
+kind = "v4l2"
+[source.v4l2]
+device = "usb-046d_HD_Pro_Webcam_C920-video-index0"
+width = 1920
+height = 1080
+fps = 30
+pixel_format = "MJPG"
+exposure_us = 8000
+gain = 40
+[source.v4l2.controls]
+focus_absolute = 0
+focus_automatic_continuous = false
+[[target]]
+id = 1
+)";
+
+TEST(ConfigV4l2Test, ReadsEveryKey) {
+  std::string error;
+  const auto dut_ = parseConfig(kV4l2, "test.toml", &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->source, SourceKind::kV4l2);
+  EXPECT_EQ(dut_->v4l2.device, "usb-046d_HD_Pro_Webcam_C920-video-index0");
+  EXPECT_EQ(dut_->v4l2.width, 1920);
+  EXPECT_EQ(dut_->v4l2.pixelFormat, "MJPG");
+  EXPECT_EQ(dut_->v4l2.exposureUs, 8000);
+  EXPECT_EQ(dut_->v4l2.gain, 40);
+  ASSERT_EQ(dut_->v4l2.controls.size(), 2u);
+  // The automatic-mode switch first, so that the manual value after it is accepted.
+  EXPECT_EQ(dut_->v4l2.controls[0].name, "focus_automatic_continuous");
+  EXPECT_EQ(dut_->v4l2.controls[0].value, 0);
+  EXPECT_EQ(dut_->v4l2.controls[1].name, "focus_absolute");
+}
+
+TEST(ConfigV4l2Test, DefaultsLeaveExposureAndGainToTheCamera) {
+  std::string error;
+  const auto dut_ = parseConfig(
+      "[source]\nkind = \"v4l2\"\n[source.v4l2]\ndevice = \"/dev/video0\"\n[[target]]\nid = 1\n",
+      "test.toml", &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->v4l2.pixelFormat, "GREY");
+  EXPECT_EQ(dut_->v4l2.exposureUs, -1);
+  EXPECT_EQ(dut_->v4l2.gain, -1);
+  EXPECT_EQ(dut_->v4l2.buffers, 4);
+}
+
+TEST(ConfigV4l2Test, EffectiveConfigParsesBack) {
+  std::string error;
+  const auto a = parseConfig(kV4l2, "a.toml", &error);
+  ASSERT_TRUE(a.has_value()) << error;
+  const auto dut_ = parseConfig(formatConfig(*a), "b.toml", &error);
+  ASSERT_TRUE(dut_.has_value()) << error << "\n" << formatConfig(*a);
+  EXPECT_EQ(dut_->source, SourceKind::kV4l2);
+  EXPECT_EQ(dut_->v4l2.device, a->v4l2.device);
+  EXPECT_EQ(dut_->v4l2.exposureUs, 8000);
+  ASSERT_EQ(dut_->v4l2.controls.size(), 2u);
+  EXPECT_EQ(dut_->v4l2.controls[1].name, "focus_absolute");
+}
+
+TEST(ConfigV4l2Test, DeviceIsRequired) {
+  const std::string e =
+      errorOf("[source]\nkind = \"v4l2\"\n[source.v4l2]\nwidth = 640\n[[target]]\nid = 1\n");
+  EXPECT_NE(e.find("source.v4l2.device"), std::string::npos) << e;
+  EXPECT_NE(e.find("required"), std::string::npos) << e;
+  const std::string e2 = errorOf("[source]\nkind = \"v4l2\"\n[[target]]\nid = 1\n");
+  EXPECT_NE(e2.find("source.v4l2"), std::string::npos) << e2;
+}
+
+TEST(ConfigV4l2Test, UnknownKeyAndUnsupportedFormatAreRefused) {
+  const std::string e = errorOf(
+      "[source]\nkind = \"v4l2\"\n[source.v4l2]\ndevice = \"/dev/video0\"\nexposure = 5\n"
+      "[[target]]\nid = 1\n");
+  EXPECT_NE(e.find("source.v4l2.exposure"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key"), std::string::npos) << e;
+  EXPECT_NE(e.find("exposure_us"), std::string::npos) << e;  // lists the known keys
+  const std::string e2 = errorOf(
+      "[source]\nkind = \"v4l2\"\n[source.v4l2]\ndevice = \"/dev/video0\"\n"
+      "pixel_format = \"NV12\"\n[[target]]\nid = 1\n");
+  EXPECT_NE(e2.find("source.v4l2.pixel_format"), std::string::npos) << e2;
+  EXPECT_NE(e2.find("\"MJPG\""), std::string::npos) << e2;
+}
+
+TEST(ConfigV4l2Test, ControlValuesMustBeIntegers) {
+  const std::string e = errorOf(
+      "[source]\nkind = \"v4l2\"\n[source.v4l2]\ndevice = \"/dev/video0\"\n"
+      "[source.v4l2.controls]\nbrightness = \"high\"\n[[target]]\nid = 1\n");
+  EXPECT_NE(e.find("controls.brightness"), std::string::npos) << e;
+  EXPECT_NE(e.find("integer"), std::string::npos) << e;
+}
+
+TEST(ConfigV4l2Test, OddWidthWithYuyvAndZeroExposureAreRefused) {
+  EXPECT_NE(errorOf("[source]\nkind = \"v4l2\"\n[source.v4l2]\ndevice = \"/dev/video0\"\n"
+                    "pixel_format = \"YUYV\"\nwidth = 641\n[[target]]\nid = 1\n")
+                .find("even"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[source]\nkind = \"v4l2\"\n[source.v4l2]\ndevice = \"/dev/video0\"\n"
+                    "exposure_us = 0\n[[target]]\nid = 1\n")
+                .find("source.v4l2.exposure_us"),
+            std::string::npos);
+}
+
+TEST(ConfigV4l2Test, ATableOfAnotherKindIsRefused) {
+  const std::string e = errorOf(
+      "[source]\nkind = \"v4l2\"\n[source.v4l2]\ndevice = \"/dev/video0\"\n[source.sim]\n"
+      "fps = 10\n[[target]]\nid = 1\n");
+  EXPECT_NE(e.find("source.sim"), std::string::npos) << e;
+  EXPECT_NE(e.find("only read when kind"), std::string::npos) << e;
+}
+
+TEST(ConfigLibcameraTest, ReadsItsTableAndRefusesUnknownKeys) {
+  std::string error;
+  const auto dut_ = parseConfig(
+      "[source]\nkind = \"libcamera\"\n[source.libcamera]\ncamera_id = \"/base/imx219@10\"\n"
+      "width = 1280\nheight = 720\npixel_format = \"NV12\"\n[[target]]\nid = 1\n",
+      "test.toml", &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->source, SourceKind::kLibcamera);
+  EXPECT_EQ(dut_->libcamera.cameraId, "/base/imx219@10");
+  EXPECT_EQ(dut_->libcamera.width, 1280);
+  EXPECT_EQ(dut_->libcamera.pixelFormat, "NV12");
+  const auto back = parseConfig(formatConfig(*dut_), "b.toml", &error);
+  ASSERT_TRUE(back.has_value()) << error;
+  EXPECT_EQ(back->libcamera.cameraId, "/base/imx219@10");
+  const std::string e = errorOf(
+      "[source]\nkind = \"libcamera\"\n[source.libcamera]\ncamera = \"x\"\n[[target]]\nid = 1\n");
+  EXPECT_NE(e.find("source.libcamera.camera"), std::string::npos) << e;
+  EXPECT_NE(e.find("camera_id"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace edgetrack

@@ -122,12 +122,89 @@ TEST(RendererCreateTest, RejectsZeroSizeCamera) {
   EXPECT_NE(error.find("image_width"), std::string::npos) << error;
 }
 
-TEST(RendererCreateTest, RejectsLensDistortion) {
+TEST(RendererCreateTest, RejectsDistortionThatFoldsTheImageBack) {
   CameraModel camera = defaultCamera();
-  camera.distortion[0] = -0.1;
+  camera.distortion[0] = -0.6;  // r (1 - 0.6 r^2) peaks at r = 0.75, inside the 1080p image
   std::string error;
   EXPECT_EQ(Renderer::create(camera, &error), nullptr);
   EXPECT_NE(error.find("distortion"), std::string::npos) << error;
+}
+
+TEST(RendererCreateTest, AcceptsAUsbCameraLikeDistortion) {
+  CameraModel camera = defaultCamera();
+  camera.distortion = {-0.12, 0.02, 0.0005, -0.0003, 0.0};
+  std::string error;
+  EXPECT_NE(Renderer::create(camera, &error), nullptr) << error;
+}
+
+// The test's own OpenCV distortion model (k1 k2 p1 p2 k3), independent of the shader's.
+Eigen::Vector2d projectDistorted(const CameraModel& c, const Pose& pose, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d q = pose.orientation * p + pose.positionM;
+  const double x = q.x() / q.z();
+  const double y = q.y() / q.z();
+  const auto& d = c.distortion;
+  const double r2 = x * x + y * y;
+  const double radial = 1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
+  const double xd = x * radial + 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
+  const double yd = y * radial + d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
+  return {c.fx * xd + c.cx, c.fy * yd + c.cy};
+}
+
+class DistortedRendererTest : public RendererTest {
+ protected:
+  void SetUp() override {
+    camera_.distortion = {-0.12, 0.02, 0.0005, -0.0003, 0.0};
+    RendererTest::SetUp();
+  }
+};
+
+TEST_F(DistortedRendererTest, EdgeLandsWhereTheDistortionModelPutsIt) {
+  // A vertical square boundary far off-centre, where barrel distortion moves it by many pixels
+  // and bends it: each row's crossing must match the model per pixel.
+  const double z = 0.3;
+  const double s = 0.02;
+  const Pose pose = poseAt(0.22, 0.08, z, {0.1, 0.2, -0.3});
+  const Image image = render(oneBoard(pose, s));
+  std::vector<Eigen::Vector2d> curve;
+  for (int k = 0; k <= 4000; ++k) {
+    curve.push_back(projectDistorted(camera_, pose, {0, -s * (0.8 - 0.6 * k / 4000.0), 0}));
+  }
+  const double shift = (curve[2000] - project(camera_, pose, {0, -0.5 * s, 0})).norm();
+  ASSERT_GT(shift, 20.0) << "the test must sit where distortion matters";
+  double worst = 0;
+  int rows = 0;
+  for (std::size_t k = 1; k < curve.size(); ++k) {
+    const Eigen::Vector2d& a = curve[k - 1];
+    const Eigen::Vector2d& b = curve[k];
+    for (int v = static_cast<int>(std::ceil(std::min(a.y(), b.y())));
+         v <= std::floor(std::max(a.y(), b.y())) && a.y() != b.y(); ++v) {
+      if (v == std::ceil(std::max(a.y(), b.y()))) continue;
+      const double truth = a.x() + (b.x() - a.x()) * (v - a.y()) / (b.y() - a.y());
+      worst = std::max(worst, std::abs(measureEdge(image, v, truth, false) - truth));
+      ++rows;
+    }
+  }
+  EXPECT_GE(rows, 10);
+  report(worst);
+  EXPECT_LE(worst, 0.03);
+}
+
+TEST_F(DistortedRendererTest, ClutteredBackgroundIsBusyAndFixedBySeed) {
+  Scene scene;
+  scene.background = Background::clutter(5);
+  const Image a = render(scene);
+  const Image b = render(scene);
+  scene.background = Background::clutter(6);
+  const Image c = render(scene);
+  EXPECT_EQ(a.pixels, b.pixels);
+  EXPECT_NE(a.pixels, c.pixels);
+  double sum = 0, sum2 = 0;
+  for (uint8_t p : a.pixels) {
+    sum += p;
+    sum2 += double(p) * p;
+  }
+  const double n = double(a.pixels.size());
+  EXPECT_GT(std::sqrt(sum2 / n - (sum / n) * (sum / n)), 20.0) << "clutter should not be flat";
 }
 
 TEST_F(RendererTest, ReportsLlvmpipeOrAnotherRenderer) {

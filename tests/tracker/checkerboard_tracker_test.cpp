@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
@@ -329,6 +330,202 @@ TEST_F(CheckerboardTrackerTest, ImageSizeDifferentFromCameraIsFlagged) {
   const TargetObservation o = track(image, other);
   EXPECT_FALSE(o.found);
   EXPECT_NE(o.flags & obsflags::kCalibrationMismatch, 0u);
+}
+
+}  // namespace
+}  // namespace edgetrack
+
+namespace edgetrack {
+namespace {
+
+// A smooth path at 30 Hz: the board's centre drifts sideways and in depth while it tilts and rolls.
+Pose pathPose(const BoardSpec& board, int frame) {
+  const double t = frame / 30.0;
+  Pose p = boardPoseFacing(board, 0.3 + 0.02 * std::sin(t),
+                           {(10 + 30 * std::sin(0.7 * t)) * kDeg, 20 * std::sin(1.1 * t) * kDeg,
+                            15 * std::cos(0.9 * t) * kDeg});
+  p.positionM += Eigen::Vector3d(0.03 * std::sin(0.8 * t), 0.02 * std::cos(0.6 * t), 0);
+  return p;
+}
+
+class CheckerboardTrackingTest : public CheckerboardTrackerTest {};
+
+TEST_F(CheckerboardTrackingTest, TracksAfterTheFirstFrameAsAccuratelyAsFullSearch) {
+  CheckerboardOptions fullOnly;
+  fullOnly.trackingMode = false;
+  auto full = make(fullOnly);
+  double worstTracked = 0, worstFull = 0;
+  for (int frame = 0; frame < 12; ++frame) {
+    const Pose truth = pathPose(board_, frame);
+    const cv::Mat image = renderBoard(board_, truth, camera_);
+    const TargetObservation o = track(image);
+    TargetObservation f;
+    full->process(image, camera_, f);
+    ASSERT_TRUE(o.found) << frame;
+    ASSERT_TRUE(f.found) << frame;
+    EXPECT_EQ((o.flags & obsflags::kTracked) != 0, frame > 0) << frame;
+    EXPECT_EQ(f.flags & obsflags::kTracked, 0u);
+    worstTracked = std::max(worstTracked, errors(o, truth).angleDeg);
+    worstFull = std::max(worstFull, errors(f, truth).angleDeg);
+    EXPECT_LT(errors(o, truth).positionM, kMaxPositionErrorM) << frame;
+    EXPECT_LT(errors(o, truth).angleDeg, kMaxAngleErrorDeg) << frame;
+    // The same corners, refined the same way: the two modes agree far inside the tolerance.
+    EXPECT_LT((o.pose.positionM - f.pose.positionM).norm(), 0.02e-3) << frame;
+  }
+  std::printf("[  figures ] path of 12 frames: worst angle error tracked %.4f deg, full %.4f deg\n",
+              worstTracked, worstFull);
+}
+
+TEST_F(CheckerboardTrackingTest, FallsBackToFullSearchWhenTheBoardJumps) {
+  ASSERT_TRUE(track(renderBoard(board_, pathPose(board_, 0), camera_)).found);
+  Pose far = pathPose(board_, 0);
+  far.positionM += Eigen::Vector3d(0.05, 0.03, 0);  // ~150 px: far beyond the tracking search
+  const TargetObservation o = track(renderBoard(board_, far, camera_));
+  ASSERT_TRUE(o.found);
+  EXPECT_EQ(o.flags & obsflags::kTracked, 0u);
+  EXPECT_LT(errors(o, far).positionM, kMaxPositionErrorM);
+}
+
+TEST_F(CheckerboardTrackingTest, LosesTheBoardWhenItLeavesAndFindsItAgain) {
+  ASSERT_TRUE(track(renderBoard(board_, pathPose(board_, 0), camera_)).found);
+  const cv::Mat empty(camera_.height, camera_.width, CV_8UC1, cv::Scalar(120));
+  EXPECT_FALSE(track(empty).found);
+  const Pose truth = pathPose(board_, 5);
+  const TargetObservation o = track(renderBoard(board_, truth, camera_));
+  ASSERT_TRUE(o.found);
+  EXPECT_EQ(o.flags & obsflags::kTracked, 0u);  // the loss reset tracking
+  EXPECT_LT(errors(o, truth).positionM, kMaxPositionErrorM);
+}
+
+TEST_F(CheckerboardTrackingTest, NeverTracksABoardTurnedRoundInPlace) {
+  // The same grid of lines, but rolled by 180 degrees: the lines fit, the colours do not.
+  const Pose truth = boardPoseFacing(board_, 0.3, {0, 10 * kDeg, 5 * kDeg});
+  ASSERT_TRUE(track(renderBoard(board_, truth, camera_)).found);
+  const Pose turned = boardPoseFacing(board_, 0.3, {180 * kDeg, 10 * kDeg, 5 * kDeg});
+  const TargetObservation o = track(renderBoard(board_, turned, camera_));
+  ASSERT_TRUE(o.found);
+  EXPECT_EQ(o.flags & obsflags::kTracked, 0u);
+  EXPECT_LT(errors(o, turned).positionM, kMaxPositionErrorM);  // the origin followed the turn
+}
+
+TEST_F(CheckerboardTrackingTest, ResetForcesAFullSearch) {
+  ASSERT_TRUE(track(renderBoard(board_, pathPose(board_, 0), camera_)).found);
+  dut_->reset();
+  const TargetObservation o = track(renderBoard(board_, pathPose(board_, 1), camera_));
+  ASSERT_TRUE(o.found);
+  EXPECT_EQ(o.flags & obsflags::kTracked, 0u);
+}
+
+}  // namespace
+}  // namespace edgetrack
+
+namespace edgetrack {
+namespace {
+
+class BoundedSearchTest : public CheckerboardTrackerTest {
+ protected:
+  // A 1 ms budget: no 1080p full search fits in it, so every search overruns.
+  std::unique_ptr<CheckerboardTracker> makeBounded(double budgetMs) {
+    CheckerboardOptions options;
+    options.searchBudgetMs = budgetMs;
+    return make(options);
+  }
+  static void waitForSearch(const CheckerboardTracker& t) {
+    for (int i = 0; i < 2000 && t.searchPending(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ASSERT_FALSE(t.searchPending()) << "the search never finished";
+  }
+};
+
+TEST_F(BoundedSearchTest, AnOverrunningSearchGivesNoPoseAndItsLateResultSeedsTheNextFrame) {
+  auto dut = makeBounded(1);
+  TargetObservation o;
+  dut->process(renderBoard(board_, pathPose(board_, 0), camera_), camera_, o);
+  EXPECT_FALSE(o.found);
+  EXPECT_TRUE(o.flags & obsflags::kSearchPending);
+  waitForSearch(*dut);
+  // The next frame: the board moved a little; the late corners are refined on this frame.
+  const Pose truth = pathPose(board_, 1);
+  dut->process(renderBoard(board_, truth, camera_), camera_, o);
+  ASSERT_TRUE(o.found);
+  EXPECT_FALSE(o.flags & obsflags::kSearchPending);
+  EXPECT_LT(errors(o, truth).positionM, kMaxPositionErrorM);
+  EXPECT_LT(errors(o, truth).angleDeg, kMaxAngleErrorDeg);
+  // And from there it tracks.
+  const Pose next = pathPose(board_, 2);
+  dut->process(renderBoard(board_, next, camera_), camera_, o);
+  ASSERT_TRUE(o.found);
+  EXPECT_TRUE(o.flags & obsflags::kTracked);
+}
+
+TEST_F(BoundedSearchTest, FramesDuringARunningSearchAreNotPosedAndStartNoSecondSearch) {
+  auto dut = makeBounded(1);
+  const cv::Mat image = renderBoard(board_, pathPose(board_, 0), camera_);
+  TargetObservation o;
+  dut->process(image, camera_, o);
+  EXPECT_TRUE(o.flags & obsflags::kSearchPending);
+  if (dut->searchPending()) {  // almost always: the search takes milliseconds
+    dut->process(image, camera_, o);
+    EXPECT_FALSE(o.found);
+    EXPECT_TRUE(o.flags & obsflags::kSearchPending);
+  }
+  waitForSearch(*dut);
+}
+
+TEST_F(BoundedSearchTest, AGenerousBudgetBehavesLikeTheSynchronousSearch) {
+  auto dut = makeBounded(60000);
+  const Pose truth = pathPose(board_, 3);
+  TargetObservation o;
+  dut->process(renderBoard(board_, truth, camera_), camera_, o);
+  ASSERT_TRUE(o.found);
+  EXPECT_LT(errors(o, truth).positionM, kMaxPositionErrorM);
+}
+
+TEST_F(BoundedSearchTest, DestroyingTheTrackerMidSearchDoesNotWaitForIt) {
+  // Must neither hang nor crash: the worker finishes on its own state.
+  for (int i = 0; i < 3; ++i) {
+    auto dut = makeBounded(1);
+    TargetObservation o;
+    dut->process(renderBoard(board_, pathPose(board_, i), camera_), camera_, o);
+  }
+  SUCCEED();
+}
+
+TEST_F(BoundedSearchTest, NegativeBudgetIsRefused) {
+  CheckerboardOptions options;
+  options.searchBudgetMs = -1;
+  std::string error;
+  EXPECT_EQ(CheckerboardTracker::create(1, board_, options, &error), nullptr);
+  EXPECT_NE(error.find("searchBudgetMs"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace edgetrack
+
+namespace edgetrack {
+namespace {
+
+// Found by the test bed's rotation preset: rolled exactly 180 degrees, off the image centre, IPPE
+// once returned a rotation 34 degrees wrong that still reprojected within 0.87 px.
+TEST_F(CheckerboardTrackerTest, RolledHalfATurnAnywhereInTheImage) {
+  int found = 0;
+  for (int gy = 0; gy < 6; ++gy) {
+    for (int gx = 0; gx < 6; ++gx) {
+      const double u = 200 + gx * (1520.0 / 5);
+      const double v = 150 + gy * (780.0 / 5);
+      Pose truth = boardPoseFacing(board_, 0.3, {180 * kDeg, 0, 0});
+      truth.positionM += Eigen::Vector3d((u - camera_.cx) / camera_.fx * 0.3,
+                                         (v - camera_.cy) / camera_.fy * 0.3, 0);
+      dut_->reset();
+      const TargetObservation o = track(renderBoard(board_, truth, camera_));
+      if (!o.found) continue;
+      ++found;
+      EXPECT_LT(errors(o, truth).positionM, kMaxPositionErrorM) << u << " " << v;
+      EXPECT_LT(errors(o, truth).angleDeg, kMaxAngleErrorDeg) << u << " " << v;
+    }
+  }
+  EXPECT_EQ(found, 36);
 }
 
 }  // namespace

@@ -118,9 +118,10 @@ TEST_F(GridRefinerTest, BeatsCornerSubPixTenfold) {
     gridSum += rmsError(grid, truth);
     ++frames;
   }
-  std::printf("[  figures ] corner RMS error at 0.3 m over %d frames: cornerSubPix %.4f px, "
-              "grid lines %.4f px\n",
-              frames, subPixSum / frames, gridSum / frames);
+  std::printf(
+      "[  figures ] corner RMS error at 0.3 m over %d frames: cornerSubPix %.4f px, "
+      "grid lines %.4f px\n",
+      frames, subPixSum / frames, gridSum / frames);
   EXPECT_LT(gridSum, subPixSum / 10);
 }
 

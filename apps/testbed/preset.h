@@ -1,0 +1,121 @@
+// SPDX-License-Identifier: Apache-2.0
+// Test-bed presets: which poses to photograph, how realistically, and the targets to meet.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/camera_model.h"
+#include "common/pose.h"
+#include "sim_source/sensor_model.h"
+#include "tracker/board.h"
+
+namespace edgetrack::testbed {
+
+/// The variable one block of a preset sweeps. kRandom draws every pose variable from its range.
+enum class SweepAxis : uint8_t { kRepeat, kDistance, kRoll, kPitch, kYaw, kRandom };
+const char* sweepAxisName(SweepAxis axis);
+
+/// One block of samples: `steps` values of `vary` from `from` to `to` (metres for distance,
+/// degrees for angles; repeat: `steps` copies), each at positionsX x positionsY board centres
+/// spread across the frame (the whole board kept in view), the other variables fixed.
+struct SweepBlock {
+  SweepAxis vary = SweepAxis::kRepeat;
+  double from = 0;
+  double to = 0;
+  int steps = 1;
+  double distanceM = 0.3;
+  double rollDeg = 0;
+  double pitchDeg = 0;
+  double yawDeg = 0;
+  int positionsX = 1;
+  int positionsY = 1;
+  /// kRandom only: ranges [lo, hi] of each variable; the board centre anywhere in view.
+  std::array<double, 2> distanceRangeM{0.15, 0.3};
+  std::array<double, 2> rollRangeDeg{0, 0};
+  std::array<double, 2> pitchRangeDeg{0, 0};
+  std::array<double, 2> yawRangeDeg{0, 0};
+};
+
+/// Everything about how a sample is photographed besides its pose; recorded per sample.
+struct Realism {
+  SensorEffects sensor;
+  bool motionBlurRandomAngle = false;  ///< a fresh direction per sample (from its seed)
+  std::array<double, 5> distortion{};  ///< k1 k2 p1 p2 k3 of the camera (the tracker knows them)
+  std::string background = "flat";     ///< "flat", "sky" or "clutter" (fresh clutter per sample)
+  std::array<double, 3> lightDirection{0.0, 0.0, 1.0};  ///< camera frame, travel direction
+  double ambient = 0.3;
+  double diffuse = 0.7;
+  int supersamples = 2;
+};
+
+/// The profiles a preset can be run under: "clean" (exact rendering, no sensor) and "realistic"
+/// (a cheap 1080p USB camera: noise, soft focus, a little motion, barrel distortion, clutter,
+/// light from the side).
+Realism realismProfile(const std::string& profile);
+bool isProfileName(const std::string& profile);
+
+/// Bounds a sweep must stay within; infinity (or -1 for counts) means not checked.
+struct Targets {
+  static constexpr double kNone = std::numeric_limits<double>::infinity();
+  double maxRmsXMm = kNone;  ///< position error RMS per sweep point
+  double maxRmsYMm = kNone;
+  double maxRmsZMm = kNone;
+  double maxRmsAngleDeg = kNone;     ///< per axis (roll, pitch, yaw), per sweep point ...
+  double angleLimitDeg = 180;        ///< ... at points whose angle |value| is at most this
+  double minDetectionRate = 0;       ///< over the whole sweep (found / samples)
+  int maxFlipped = -1;               ///< samples whose pose turned by more than 90 degrees
+  double maxRepeatSpreadMm = kNone;  ///< largest difference between repeats of one pose
+};
+
+struct Preset {
+  std::string name;
+  std::string description;
+  std::string profile = "clean";
+  std::vector<SweepBlock> blocks;
+  Realism realism;
+  std::string boardText = "9x6:0.005";
+  /// CheckerboardOptions::fastCheck; off lets the detector reach squares under ~12 px (far).
+  bool fastCheck = true;
+  double solveTimeoutS = 5;  ///< a sample still solving after this is killed: "timeout"
+  uint64_t seed = 1;
+  Targets targets;
+};
+
+/// One photograph of the sweep.
+struct Sample {
+  uint32_t index = 0;
+  SweepAxis varied = SweepAxis::kRepeat;
+  double value = 0;  ///< of the varied variable (repeat: the repeat number)
+  double distanceM = 0;
+  double uPx = 0;  ///< where the board's centre is put in the image
+  double vPx = 0;
+  double rollDeg = 0;
+  double pitchDeg = 0;
+  double yawDeg = 0;
+  Pose truth;  ///< board frame -> camera frame
+  uint64_t seed = 0;
+  double motionBlurAngleDeg = 0;
+  uint32_t clutterSeed = 0;
+};
+
+/// Names of the built-in presets (presets/*.toml, compiled in).
+std::vector<std::string> builtinPresetNames();
+/// A built-in preset by name, or nullopt with *error listing the names.
+std::optional<Preset> builtinPreset(const std::string& name, std::string* error);
+/// Reads a preset file; errors name the file, line and key. Unknown keys are errors.
+std::optional<Preset> loadPresetFile(const std::string& path, std::string* error);
+std::optional<Preset> parsePreset(const std::string& text, const std::string& name,
+                                  std::string* error);
+
+/// The camera of the test bed (the prototype's) with the preset's distortion.
+CameraModel presetCamera(const Preset& preset);
+/// Every sample of the preset, in order, with its true pose.
+std::vector<Sample> expandPreset(const Preset& preset, const CameraModel& camera,
+                                 const BoardSpec& board);
+
+}  // namespace edgetrack::testbed

@@ -1,0 +1,338 @@
+// SPDX-License-Identifier: Apache-2.0
+// Renders and solves a preset's samples, in parallel worker processes with a timeout per sample.
+#include "apps/testbed/sweep_runner.h"
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+
+#include <fmt/format.h>
+#include <opencv2/core.hpp>
+
+namespace edgetrack::testbed {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+bool writeAll(int fd, const void* data, std::size_t size) {
+  const auto* p = static_cast<const uint8_t*>(data);
+  while (size > 0) {
+    const ssize_t n = ::write(fd, p, size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+bool readAll(int fd, void* data, std::size_t size) {
+  auto* p = static_cast<uint8_t*>(data);
+  while (size > 0) {
+    const ssize_t n = ::read(fd, p, size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+struct Worker {
+  pid_t pid = -1;
+  int request = -1;   // parent writes sample indices
+  int response = -1;  // parent reads SampleResults
+  bool busy = false;
+  uint32_t sample = 0;
+  Clock::time_point deadline;
+};
+
+void closeWorker(Worker& w, bool kill) {
+  if (w.request >= 0) ::close(w.request);
+  if (w.response >= 0) ::close(w.response);
+  w.request = w.response = -1;
+  if (w.pid > 0) {
+    if (kill) ::kill(w.pid, SIGKILL);
+    int status = 0;
+    while (::waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {
+    }
+  }
+  w.pid = -1;
+  w.busy = false;
+}
+
+[[noreturn]] void workerMain(const Preset& preset, const std::vector<Sample>& samples, int in,
+                             int out) {
+  cv::setNumThreads(1);  // one worker per core; OpenCV's own pool would oversubscribe
+  std::string error;
+  auto worker = SampleWorker::create(preset, &error);
+  int32_t ready = worker ? 0 : -1;
+  writeAll(out, &ready, sizeof ready);
+  if (!worker) {
+    const uint32_t length = static_cast<uint32_t>(error.size());
+    writeAll(out, &length, sizeof length);
+    writeAll(out, error.data(), length);
+    ::_exit(1);
+  }
+  uint32_t index = 0;
+  while (readAll(in, &index, sizeof index)) {
+    SampleResult r;
+    if (index < samples.size()) {
+      r = worker->run(samples[index]);
+    }
+    r.index = index;
+    if (!writeAll(out, &r, sizeof r)) break;
+  }
+  ::_exit(0);
+}
+
+bool spawn(Worker& w, const Preset& preset, const std::vector<Sample>& samples,
+           const std::vector<Worker>& all, std::string* error) {
+  int toChild[2];
+  int fromChild[2];
+  if (::pipe(toChild) != 0) {
+    *error = fmt::format("pipe: {}", std::strerror(errno));
+    return false;
+  }
+  if (::pipe(fromChild) != 0) {
+    *error = fmt::format("pipe: {}", std::strerror(errno));
+    ::close(toChild[0]);
+    ::close(toChild[1]);
+    return false;
+  }
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    *error = fmt::format("fork: {}", std::strerror(errno));
+    for (int fd : {toChild[0], toChild[1], fromChild[0], fromChild[1]}) ::close(fd);
+    return false;
+  }
+  if (pid == 0) {
+    // The other workers' pipe ends must close here, or they would never see end-of-file.
+    for (const Worker& o : all) {
+      if (o.request >= 0) ::close(o.request);
+      if (o.response >= 0) ::close(o.response);
+    }
+    ::close(toChild[1]);
+    ::close(fromChild[0]);
+    workerMain(preset, samples, toChild[0], fromChild[1]);
+  }
+  ::close(toChild[0]);
+  ::close(fromChild[1]);
+  w.pid = pid;
+  w.request = toChild[1];
+  w.response = fromChild[0];
+  w.busy = false;
+  int32_t ready = -1;
+  if (!readAll(w.response, &ready, sizeof ready) || ready != 0) {
+    uint32_t length = 0;
+    std::array<char, 4096> message{};
+    if (!readAll(w.response, &length, sizeof length) || length >= message.size() ||
+        !readAll(w.response, message.data(), length)) {
+      std::snprintf(message.data(), message.size(), "the worker process died while starting");
+    }
+    *error = fmt::format("cannot start a test-bed worker: {}", message.data());
+    closeWorker(w, true);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+const char* sampleStatusName(SampleStatus status) {
+  switch (status) {
+    case SampleStatus::kFound:
+      return "found";
+    case SampleStatus::kNotFound:
+      return "not_found";
+    case SampleStatus::kTimeout:
+      return "timeout";
+    case SampleStatus::kError:
+      return "error";
+  }
+  return "?";
+}
+
+std::unique_ptr<SampleWorker> SampleWorker::create(const Preset& preset, std::string* error) {
+  std::unique_ptr<SampleWorker> w(new SampleWorker());
+  w->preset_ = preset;
+  w->camera_ = presetCamera(preset);
+  auto board = BoardSpec::parse(preset.boardText, error);
+  if (!board) return nullptr;
+  w->board_ = *board;
+  w->renderer_ = Renderer::create(w->camera_, error);
+  if (!w->renderer_) return nullptr;
+  CheckerboardOptions options;
+  options.fastCheck = preset.fastCheck;
+  w->tracker_ = CheckerboardTracker::create(1, w->board_, options, error);
+  if (!w->tracker_) return nullptr;
+  w->image_.assign(static_cast<std::size_t>(w->camera_.width) * w->camera_.height, 0);
+  Scene& s = w->scene_;
+  s.count = 1;
+  s.targets[0].id = 1;
+  s.targets[0].board.squaresX = w->board_.innerCornersX + 1;
+  s.targets[0].board.squaresY = w->board_.innerCornersY + 1;
+  s.targets[0].board.squareSizeM = w->board_.squareSizeM;
+  s.targets[0].board.marginM = w->board_.squareSizeM;
+  const Realism& r = preset.realism;
+  s.light.directionCam = r.lightDirection;
+  s.light.ambient = r.ambient;
+  s.light.diffuse = r.diffuse;
+  s.settings.supersamples = r.supersamples;
+  return w;
+}
+
+int SampleWorker::render(const Sample& sample) {
+  const Realism& r = preset_.realism;
+  scene_.targets[0].pose = sample.truth;
+  if (r.background == "sky") {
+    scene_.background = Background::sky();
+  } else if (r.background == "clutter") {
+    scene_.background = Background::clutter(sample.clutterSeed);
+  } else {
+    scene_.background = Background::flat(0.5f, 0.5f, 0.5f);
+  }
+  const auto t0 = Clock::now();
+  const int rc = renderer_->render(scene_, PixelFormat::kGray8, image_.data(), camera_.width);
+  lastRenderMs_ = msSince(t0);
+  if (rc != 0) return rc;
+  const auto t1 = Clock::now();
+  SensorEffects effects = r.sensor;
+  effects.motionBlurAngleDeg = sample.motionBlurAngleDeg;
+  const int rc2 = sensor_.apply(effects, sample.seed, image_.data(), camera_.width, camera_.height,
+                                camera_.width);
+  lastEffectsMs_ = msSince(t1);
+  return rc2;
+}
+
+SampleResult SampleWorker::run(const Sample& sample) {
+  SampleResult r;
+  r.index = sample.index;
+  if (render(sample) != 0) {
+    r.status = SampleStatus::kError;
+    return r;
+  }
+  r.renderMs = lastRenderMs_;
+  r.effectsMs = lastEffectsMs_;
+  const cv::Mat gray(camera_.height, camera_.width, CV_8UC1, image_.data());
+  TargetObservation obs;
+  // Every sample is a fresh sighting: nothing may carry over from the previous one (tracking).
+  tracker_->reset();
+  const auto t0 = Clock::now();
+  tracker_->process(gray, camera_, obs);
+  r.solveMs = msSince(t0);
+  r.flags = obs.flags;
+  r.corners = obs.cornerCount;
+  r.reprojectionPx = obs.reprojectionErrorPx;
+  r.status = obs.found ? SampleStatus::kFound : SampleStatus::kNotFound;
+  if (obs.found) {
+    const Eigen::Quaterniond q = obs.pose.orientation.normalized();
+    for (int i = 0; i < 3; ++i) r.positionM[i] = obs.pose.positionM[i];
+    r.orientationWxyz[0] = q.w();
+    r.orientationWxyz[1] = q.x();
+    r.orientationWxyz[2] = q.y();
+    r.orientationWxyz[3] = q.z();
+  }
+  return r;
+}
+
+int runSweep(const Preset& preset, const std::vector<Sample>& samples, const RunOptions& options,
+             std::vector<SampleResult>& results, std::string* error) {
+  results.assign(samples.size(), SampleResult{});
+  for (std::size_t i = 0; i < samples.size(); ++i) results[i].index = static_cast<uint32_t>(i);
+  if (samples.empty()) return 0;
+  // A worker killed mid-write must not kill us with SIGPIPE.
+  ::signal(SIGPIPE, SIG_IGN);
+  const int jobs =
+      std::clamp<int>(options.jobs, 1, static_cast<int>(std::min<std::size_t>(64, samples.size())));
+  std::vector<Worker> workers(static_cast<std::size_t>(jobs));
+  std::string e;
+  for (Worker& w : workers) {
+    if (!spawn(w, preset, samples, workers, &e)) {
+      for (Worker& o : workers) closeWorker(o, true);
+      if (error != nullptr) *error = e;
+      return -1;
+    }
+  }
+  const auto timeout = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(preset.solveTimeoutS));
+  std::size_t next = 0;
+  std::size_t done = 0;
+  const auto finish = [&](Worker& w) {
+    w.busy = false;
+    ++done;
+    if (options.progress) options.progress(done, samples.size());
+  };
+  const auto restart = [&](Worker& w, SampleStatus status) {
+    results[w.sample].status = status;
+    closeWorker(w, true);
+    finish(w);
+    if (!spawn(w, preset, samples, workers, &e)) {
+      if (error != nullptr) *error = e;
+      return false;
+    }
+    return true;
+  };
+  while (done < samples.size()) {
+    for (Worker& w : workers) {
+      if (!w.busy && w.pid > 0 && next < samples.size()) {
+        const uint32_t index = static_cast<uint32_t>(next++);
+        w.sample = index;
+        w.busy = true;
+        w.deadline = Clock::now() + timeout;
+        if (!writeAll(w.request, &index, sizeof index)) {
+          if (!restart(w, SampleStatus::kError)) return -1;
+        }
+      }
+    }
+    std::vector<pollfd> fds;
+    std::vector<Worker*> owners;
+    auto wait = timeout;
+    const auto now = Clock::now();
+    for (Worker& w : workers) {
+      if (!w.busy) continue;
+      fds.push_back({w.response, POLLIN, 0});
+      owners.push_back(&w);
+      wait = std::min(wait, std::max(Clock::duration::zero(), w.deadline - now));
+    }
+    if (fds.empty()) break;
+    const int ms =
+        static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(wait).count()) + 1;
+    const int n = ::poll(fds.data(), fds.size(), ms);
+    if (n < 0 && errno != EINTR) {
+      if (error != nullptr) *error = fmt::format("poll: {}", std::strerror(errno));
+      for (Worker& o : workers) closeWorker(o, true);
+      return -1;
+    }
+    for (std::size_t k = 0; k < fds.size(); ++k) {
+      Worker& w = *owners[k];
+      if ((fds[k].revents & (POLLIN | POLLHUP | POLLERR)) != 0) {
+        SampleResult r;
+        if (readAll(w.response, &r, sizeof r) && r.index == w.sample) {
+          results[w.sample] = r;
+          finish(w);
+        } else if (!restart(w, SampleStatus::kError)) {
+          return -1;
+        }
+      } else if (Clock::now() >= w.deadline) {
+        if (!restart(w, SampleStatus::kTimeout)) return -1;
+      }
+    }
+  }
+  for (Worker& w : workers) closeWorker(w, false);
+  return 0;
+}
+
+}  // namespace edgetrack::testbed

@@ -1,0 +1,83 @@
+// SPDX-License-Identifier: Apache-2.0
+// Renders and solves a preset's samples, in parallel worker processes with a timeout per sample.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "apps/testbed/preset.h"
+#include "common/camera_model.h"
+#include "sim_source/renderer.h"
+#include "sim_source/sensor_model.h"
+#include "tracker/checkerboard_tracker.h"
+
+namespace edgetrack::testbed {
+
+enum class SampleStatus : int32_t {
+  kFound = 0,
+  kNotFound = 1,
+  kTimeout = 2,  ///< still solving after Preset::solveTimeoutS: killed, counted as not found
+  kError = 3,    ///< rendering failed or the worker died
+};
+const char* sampleStatusName(SampleStatus status);
+
+/// What one sample gave. Plain data: it crosses a pipe from the worker process.
+struct SampleResult {
+  uint32_t index = 0;
+  SampleStatus status = SampleStatus::kError;
+  double positionM[3] = {0, 0, 0};
+  double orientationWxyz[4] = {1, 0, 0, 0};
+  double reprojectionPx = 0;
+  uint32_t corners = 0;
+  uint32_t flags = 0;  ///< obsflags
+  double renderMs = 0;
+  double effectsMs = 0;  ///< SensorModel
+  double solveMs = 0;    ///< the tracker, wall clock
+};
+
+/// Renders a sample (pose, background, light, distortion, sensor) and solves it with a
+/// CheckerboardTracker, in the calling thread, which owns the renderer's EGL context.
+class SampleWorker {
+ public:
+  static std::unique_ptr<SampleWorker> create(const Preset& preset, std::string* error);
+  /// Renders `sample` into image() (camera-sized, GRAY8, stride = width).
+  int render(const Sample& sample);
+  /// Renders and solves.
+  SampleResult run(const Sample& sample);
+  const std::vector<uint8_t>& image() const { return image_; }
+  const CameraModel& camera() const { return camera_; }
+  const BoardSpec& board() const { return board_; }
+  const char* lastError() const { return renderer_->lastError(); }
+
+ private:
+  SampleWorker() = default;
+  Preset preset_;
+  CameraModel camera_;
+  BoardSpec board_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<CheckerboardTracker> tracker_;
+  SensorModel sensor_;
+  Scene scene_;
+  std::vector<uint8_t> image_;
+  double lastRenderMs_ = 0;
+  double lastEffectsMs_ = 0;
+};
+
+struct RunOptions {
+  int jobs = 2;  ///< worker processes, each with its own EGL context and tracker
+  /// Called after every finished sample with (done, total); on the calling thread.
+  std::function<void(std::size_t, std::size_t)> progress;
+};
+
+/// Runs every sample and fills results[i] for samples[i]. Each worker is a fork()ed process
+/// (this process must not have made an EGL context or other threads yet): a sample still solving
+/// after preset.solveTimeoutS gets its worker killed and a fresh one started, and is recorded as
+/// kTimeout, because OpenCV's full checkerboard search cannot be interrupted and can take minutes
+/// on single noisy frames. Returns 0, or -1 with *error when no worker can start.
+int runSweep(const Preset& preset, const std::vector<Sample>& samples, const RunOptions& options,
+             std::vector<SampleResult>& results, std::string* error);
+
+}  // namespace edgetrack::testbed

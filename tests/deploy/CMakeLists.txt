@@ -1,0 +1,40 @@
+# SPDX-License-Identifier: Apache-2.0
+# Deployment: the daemon's systemd pieces, the unit, recording and replay, the Debian package.
+edgetrack_add_test(deploy_watchdog_test SOURCES watchdog_test.cpp LIBS edgetrackd_core
+                   LABEL deploy)
+edgetrack_add_test(deploy_logging_test SOURCES logging_test.cpp LIBS edgetrackd_core LABEL deploy)
+edgetrack_add_test(deploy_notifier_test SOURCES notifier_test.cpp LIBS edgetrackd_core
+                   LABEL deploy)
+
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME deploy_notify_test COMMAND ${Python3_EXECUTABLE}
+                                         ${CMAKE_CURRENT_SOURCE_DIR}/notify_test.py
+                                         $<TARGET_FILE:edgetrackd>)
+add_test(NAME deploy_systemd_unit_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/systemd_unit_test.sh)
+set_tests_properties(
+  deploy_systemd_unit_test
+  PROPERTIES ENVIRONMENT
+             "EDGETRACKD=$<TARGET_FILE:edgetrackd>;UNIT=${PROJECT_SOURCE_DIR}/systemd/edgetrackd.service;EXIT_CODES_H=${PROJECT_SOURCE_DIR}/apps/common/exit_codes.h"
+             SKIP_RETURN_CODE 77)
+
+if(TARGET edgetrack_lcm_java)
+  add_test(NAME deploy_record_replay_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/record_replay_test.sh)
+  set_tests_properties(
+    deploy_record_replay_test
+    PROPERTIES ENVIRONMENT
+               "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edgetrack>;NETNS_RUN=${PROJECT_SOURCE_DIR}/tools/netns-run.sh;LCM_TYPES_JAR=${PROJECT_BINARY_DIR}/transport/edgetrack_lcmtypes.jar;LCM_JAR=${EDGETRACK_LCM_JAR};JAVAC=${EDGETRACK_JAVAC};JAVA=java;JAVA_SRC=${CMAKE_CURRENT_SOURCE_DIR}/java/DumpPoses.java"
+               RUN_SERIAL TRUE TIMEOUT 300)
+endif()
+
+# Installs the package on this machine and purges it: root only, one at a time.
+add_test(NAME deploy_deb_package_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deb_package_test.sh)
+set_tests_properties(deploy_deb_package_test
+                     PROPERTIES ENVIRONMENT "BUILD_DIR=${PROJECT_BINARY_DIR}" SKIP_RETURN_CODE 77
+                                RUN_SERIAL TRUE TIMEOUT 600)
+set_tests_properties(deploy_notify_test deploy_systemd_unit_test deploy_deb_package_test
+                     PROPERTIES LABELS "deploy;e2e")
+if(TARGET edgetrack_lcm_java)
+  set_tests_properties(deploy_record_replay_test PROPERTIES LABELS "deploy;e2e")
+endif()
+set_tests_properties(deploy_notify_test PROPERTIES TIMEOUT 180)

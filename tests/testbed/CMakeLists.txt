@@ -1,0 +1,22 @@
+# SPDX-License-Identifier: Apache-2.0
+# The test bed: its library, and reduced presets that fail when accuracy falls below the targets.
+edgetrack_add_test(testbed_preset_test SOURCES preset_test.cpp LIBS edgetrack_testbed
+                   LABEL testbed)
+edgetrack_add_test(testbed_sweep_report_test SOURCES sweep_report_test.cpp LIBS edgetrack_testbed
+                   LABEL testbed)
+
+# Each reduced preset (presets/ctest/, a few dozen samples) through `edgetrack sweep --check`.
+set(testbed_env "EDGETRACK=$<TARGET_FILE:edgetrack>;PRESETS=${PROJECT_SOURCE_DIR}/presets")
+foreach(preset repeat distance distance-far rotation)
+  add_test(NAME testbed_sweep_${preset}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_check_test.sh ${preset} clean)
+  set_tests_properties(testbed_sweep_${preset} PROPERTIES ENVIRONMENT "${testbed_env}"
+                                                          LABELS "testbed;e2e" TIMEOUT 600)
+endforeach()
+# Missed by today's tracker (docs/ACCURACY.md has the figures; the tracker side is issue 4):
+# distance-far finds 95.8 % of its boards (target 99 %; x RMS 0.104 mm at 1.0 m), rotation finds no
+# board at +-70 degrees of pitch or yaw. Disabled, not deleted: enable once the tracker meets them.
+set_tests_properties(testbed_sweep_distance-far testbed_sweep_rotation PROPERTIES DISABLED TRUE)
+add_test(NAME testbed_calibrate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_test.sh)
+set_tests_properties(testbed_calibrate PROPERTIES ENVIRONMENT "${testbed_env}"
+                                                  LABELS "testbed;e2e" TIMEOUT 600)

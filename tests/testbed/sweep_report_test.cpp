@@ -1,0 +1,116 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tests of the sweep reports: per-sample errors, flips, the summary per point, target checks.
+#include "apps/testbed/sweep_report.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+namespace edgetrack::testbed {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+Sample sampleAt(uint32_t index, SweepAxis axis, double value) {
+  Sample s;
+  s.index = index;
+  s.varied = axis;
+  s.value = value;
+  s.truth.positionM = Eigen::Vector3d(0.01, -0.02, 0.3);
+  s.truth.orientation = orientationFromRollPitchYaw({0.3, 0.2, -0.1});
+  return s;
+}
+
+SampleResult resultOf(const Sample& s, const Eigen::Vector3d& dp, const Eigen::Quaterniond& dq) {
+  SampleResult r;
+  r.index = s.index;
+  r.status = SampleStatus::kFound;
+  const Eigen::Vector3d p = s.truth.positionM + dp;
+  const Eigen::Quaterniond q = (dq * s.truth.orientation).normalized();
+  for (int i = 0; i < 3; ++i) r.positionM[i] = p[i];
+  r.orientationWxyz[0] = q.w();
+  r.orientationWxyz[1] = q.x();
+  r.orientationWxyz[2] = q.y();
+  r.orientationWxyz[3] = q.z();
+  return r;
+}
+
+TEST(SweepReportTest, ErrorsAreEstimateMinusTruthPerAxis) {
+  const Sample s = sampleAt(0, SweepAxis::kPitch, 10);
+  const auto e = sampleError(
+      s, resultOf(s, {0.0001, -0.0002, 0.0003},
+                  Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * kDeg, Eigen::Vector3d::UnitX()))));
+  EXPECT_NEAR(e.xMm, 0.1, 1e-9);
+  EXPECT_NEAR(e.yMm, -0.2, 1e-9);
+  EXPECT_NEAR(e.zMm, 0.3, 1e-9);
+  EXPECT_NEAR(e.pitchDeg, 0.5, 1e-9);
+  EXPECT_NEAR(e.rollDeg, 0, 1e-9);
+  EXPECT_NEAR(e.yawDeg, 0, 1e-9);
+  EXPECT_NEAR(e.angleDeg, 0.5, 1e-9);
+  EXPECT_FALSE(e.flipped);
+}
+
+TEST(SweepReportTest, HalfTurnIsFlipped) {
+  const Sample s = sampleAt(0, SweepAxis::kRoll, 90);
+  const auto e = sampleError(
+      s,
+      resultOf(s, {0, 0, 0},
+               Eigen::Quaterniond(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()))));
+  EXPECT_TRUE(e.flipped);
+}
+
+TEST(SweepReportTest, SummaryGroupsByPointAndCountsDetection) {
+  std::vector<Sample> s = {sampleAt(0, SweepAxis::kDistance, 0.2),
+                           sampleAt(1, SweepAxis::kDistance, 0.2),
+                           sampleAt(2, SweepAxis::kDistance, 0.4)};
+  std::vector<SampleResult> r = {resultOf(s[0], {0.001, 0, 0}, Eigen::Quaterniond::Identity()),
+                                 resultOf(s[1], {-0.001, 0, 0}, Eigen::Quaterniond::Identity()),
+                                 SampleResult{}};
+  r[2].index = 2;
+  r[2].status = SampleStatus::kTimeout;
+  const auto points = summarise(s, r);
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_EQ(points[0].samples, 2);
+  EXPECT_EQ(points[0].found, 2);
+  EXPECT_NEAR(points[0].rms[0], 1.0, 1e-9);
+  EXPECT_NEAR(points[0].stddev[0], 1.0, 1e-9);
+  EXPECT_NEAR(points[0].max[0], 1.0, 1e-9);
+  EXPECT_EQ(points[1].found, 0);
+  EXPECT_EQ(points[1].timeouts, 1);
+  EXPECT_DOUBLE_EQ(points[1].detectionRate(), 0);
+}
+
+TEST(SweepReportTest, TargetsAreMissedByErrorsAndByPointsWithoutAPose) {
+  Preset p;
+  p.targets.maxRmsXMm = 0.5;
+  p.targets.minDetectionRate = 0.99;
+  std::vector<Sample> s = {sampleAt(0, SweepAxis::kDistance, 0.2)};
+  std::vector<SampleResult> r = {resultOf(s[0], {0.0001, 0, 0}, Eigen::Quaterniond::Identity())};
+  auto checks = checkTargets(p, s, r, summarise(s, r));
+  ASSERT_EQ(checks.size(), 2u);
+  EXPECT_TRUE(checks[0].met) << checks[0].measured;
+  EXPECT_TRUE(checks[1].met) << checks[1].measured;
+  r[0] = resultOf(s[0], {0.001, 0, 0}, Eigen::Quaterniond::Identity());
+  checks = checkTargets(p, s, r, summarise(s, r));
+  EXPECT_FALSE(checks[0].met) << checks[0].measured;
+  r[0].status = SampleStatus::kNotFound;
+  checks = checkTargets(p, s, r, summarise(s, r));
+  EXPECT_FALSE(checks[0].met) << checks[0].measured;
+  EXPECT_FALSE(checks[1].met) << checks[1].measured;
+}
+
+TEST(SweepReportTest, AngleTargetsIgnorePointsBeyondTheLimit) {
+  Preset p;
+  p.targets.maxRmsAngleDeg = 0.2;
+  p.targets.angleLimitDeg = 70;
+  std::vector<Sample> s = {sampleAt(0, SweepAxis::kPitch, 75)};
+  std::vector<SampleResult> r = {resultOf(
+      s[0], {0, 0, 0}, Eigen::Quaterniond(Eigen::AngleAxisd(1 * kDeg, Eigen::Vector3d::UnitX())))};
+  s.push_back(sampleAt(1, SweepAxis::kPitch, 60));
+  r.push_back(resultOf(s[1], {0, 0, 0}, Eigen::Quaterniond::Identity()));
+  for (const auto& c : checkTargets(p, s, r, summarise(s, r))) EXPECT_TRUE(c.met) << c.what;
+}
+
+}  // namespace
+}  // namespace edgetrack::testbed
