@@ -24,7 +24,7 @@ inline constexpr uint32_t kTracked = 1u << 2;    ///< came from tracking mode, n
 inline constexpr uint32_t kAmbiguous = 1u << 3;  ///< planar ambiguity not clearly resolved
 inline constexpr uint32_t kHighReprojection = 1u << 4;  ///< rejected: reprojection error too high
 inline constexpr uint32_t kCalibrationMismatch = 1u << 5;  ///< frame size differs from calibration
-inline constexpr uint32_t kGridRefined = 1u << 6;  ///< corners refined from whole grid lines
+inline constexpr uint32_t kGridRefined = 1u << 6;    ///< corners refined from whole grid lines
 inline constexpr uint32_t kSearchPending = 1u << 7;  ///< the full search overran its budget
 }  // namespace obsflags
 

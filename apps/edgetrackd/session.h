@@ -54,5 +54,4 @@ class Session {
   uint64_t lastLinePoses_ = 0;
 };
 
-
 }  // namespace edgetrack
