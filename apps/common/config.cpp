@@ -16,117 +16,14 @@
 #include <fmt/ranges.h>
 #include <toml.hpp>
 
+#include "apps/common/toml_reader.h"
+
 #include "tracker/board.h"
 
 namespace edgetrack {
 namespace {
 
-// Raised inside the parser only; loadConfig turns it into a message. Parsing runs once, before the
-// frame loop, so exceptions here cost nothing at run time and keep every check one line long.
-struct ConfigError {
-  std::string message;
-};
-
-std::string where(const toml::value& v, const std::string& fallbackFile) {
-  const auto loc = v.location();
-  const std::string& file =
-      loc.file_name().empty() || loc.file_name() == "unknown file" ? fallbackFile : loc.file_name();
-  if (loc.line() == 0) return file;
-  return fmt::format("{}:{}", file, loc.line());
-}
-
-// Reads one TOML table, remembering which keys were asked for so that the rest can be refused.
-class TableReader {
- public:
-  TableReader(const toml::value& table, std::string prefix, std::string file)
-      : table_(table), prefix_(std::move(prefix)), file_(std::move(file)) {
-    if (!table_.is_table()) fail(table_, "", "must be a table");
-  }
-
-  [[noreturn]] void fail(const toml::value& at, const std::string& key,
-                         const std::string& why) const {
-    const std::string name = key.empty() ? prefix_ : (prefix_.empty() ? key : prefix_ + "." + key);
-    throw ConfigError{fmt::format("{}: {}: {}", where(at, file_), name, why)};
-  }
-
-  const toml::value* find(const std::string& key) {
-    known_.insert(key);
-    const auto& t = table_.as_table();
-    const auto it = t.find(key);
-    return it == t.end() ? nullptr : &it->second;
-  }
-
-  void getString(const std::string& key, std::string& out,
-                 std::initializer_list<const char*> allowed = {}) {
-    const toml::value* v = find(key);
-    if (v == nullptr) return;
-    if (!v->is_string()) fail(*v, key, "must be a string");
-    std::string s = v->as_string();
-    if (allowed.size() > 0) {
-      bool ok = false;
-      std::string list;
-      for (const char* a : allowed) {
-        ok = ok || s == a;
-        list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", a);
-      }
-      if (!ok) fail(*v, key, fmt::format("must be one of {}, got \"{}\"", list, s));
-    }
-    out = std::move(s);
-  }
-
-  void getBool(const std::string& key, bool& out) {
-    const toml::value* v = find(key);
-    if (v == nullptr) return;
-    if (!v->is_boolean()) fail(*v, key, "must be true or false");
-    out = v->as_boolean();
-  }
-
-  // A number that must be finite and lie in [lo, hi]; open bounds are excluded.
-  void getDouble(const std::string& key, double& out, double lo, double hi, bool loOpen = false) {
-    const toml::value* v = find(key);
-    if (v == nullptr) return;
-    double d = 0;
-    if (v->is_floating()) {
-      d = v->as_floating();
-    } else if (v->is_integer()) {
-      d = static_cast<double>(v->as_integer());
-    } else {
-      fail(*v, key, "must be a number");
-    }
-    if (!std::isfinite(d)) fail(*v, key, fmt::format("must be a finite number, got {}", d));
-    if (d < lo || d > hi || (loOpen && d == lo)) {
-      fail(*v, key, fmt::format("must be {} {} and <= {}, got {}", loOpen ? ">" : ">=", lo, hi, d));
-    }
-    out = d;
-  }
-
-  template <typename Int>
-  void getInt(const std::string& key, Int& out, int64_t lo, int64_t hi) {
-    const toml::value* v = find(key);
-    if (v == nullptr) return;
-    if (!v->is_integer()) fail(*v, key, "must be an integer");
-    const int64_t i = v->as_integer();
-    if (i < lo || i > hi) fail(*v, key, fmt::format("must be in {}..{}, got {}", lo, hi, i));
-    out = static_cast<Int>(i);
-  }
-
-  // Refuses every key nobody asked for: a misspelt key must not silently fall back to a default.
-  void finish() const {
-    for (const auto& [key, value] : table_.as_table()) {
-      if (known_.count(key) == 0) {
-        std::string list;
-        for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
-        fail(value, key, fmt::format("unknown key (known here: {})", list));
-      }
-    }
-  }
-
- private:
-  const toml::value& table_;
-  std::string prefix_;
-  std::string file_;
-  std::set<std::string> known_;
-};
+using TableReader = TomlTableReader;
 
 void readSim(TableReader& r, SimSourceConfig& s) {
   r.getInt("width", s.width, 16, 16384);
@@ -351,7 +248,7 @@ std::optional<DaemonConfig> parseConfig(const std::string& text, const std::stri
     std::istringstream in(text);
     const toml::value root = toml::parse(in, name);
     return readConfig(root, name);
-  } catch (const ConfigError& e) {
+  } catch (const TomlError& e) {
     if (error) *error = e.message;
   } catch (const toml::syntax_error& e) {
     if (error) *error = fmt::format("{}: not valid TOML:\n{}", name, e.what());

@@ -13,6 +13,8 @@
 #include <fmt/format.h>
 #include <toml.hpp>
 
+#include "apps/common/toml_reader.h"
+
 #include "sim_source/renderer.h"
 
 namespace edgetrack::testbed {
@@ -25,99 +27,7 @@ const std::pair<const char*, const char*> kBuiltin[] = {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-// Raised inside the parser only (it runs before any sample); parsePreset turns it into a message.
-struct PresetError {
-  std::string message;
-};
-
-std::string where(const toml::value& v, const std::string& file) {
-  const auto loc = v.location();
-  return loc.line() == 0 ? file : fmt::format("{}:{}", file, loc.line());
-}
-
-// One TOML table; keys nobody asked for are refused by finish().
-class Reader {
- public:
-  Reader(const toml::value& table, std::string prefix, std::string file)
-      : table_(table), prefix_(std::move(prefix)), file_(std::move(file)) {
-    if (!table_.is_table()) fail(table_, "", "must be a table");
-  }
-  [[noreturn]] void fail(const toml::value& at, const std::string& key,
-                         const std::string& why) const {
-    const std::string name = key.empty() ? prefix_ : (prefix_.empty() ? key : prefix_ + "." + key);
-    throw PresetError{fmt::format("{}: {}: {}", where(at, file_), name, why)};
-  }
-  const toml::value* find(const std::string& key) {
-    known_.insert(key);
-    const auto& t = table_.as_table();
-    const auto it = t.find(key);
-    return it == t.end() ? nullptr : &it->second;
-  }
-  double number(const toml::value& v, const std::string& key) const {
-    if (v.is_floating()) return v.as_floating();
-    if (v.is_integer()) return static_cast<double>(v.as_integer());
-    fail(v, key, "must be a number");
-  }
-  void getDouble(const std::string& key, double& out, double lo, double hi) {
-    const toml::value* v = find(key);
-    if (v == nullptr) return;
-    const double d = number(*v, key);
-    if (!std::isfinite(d) || d < lo || d > hi) {
-      fail(*v, key, fmt::format("must be a number in [{}, {}], got {}", lo, hi, d));
-    }
-    out = d;
-  }
-  void getInt(const std::string& key, int& out, int lo, int hi) {
-    const toml::value* v = find(key);
-    if (v == nullptr) return;
-    if (!v->is_integer() || v->as_integer() < lo || v->as_integer() > hi) {
-      fail(*v, key, fmt::format("must be an integer in {}..{}", lo, hi));
-    }
-    out = static_cast<int>(v->as_integer());
-  }
-  void getBool(const std::string& key, bool& out) {
-    const toml::value* v = find(key);
-    if (v == nullptr) return;
-    if (!v->is_boolean()) fail(*v, key, "must be true or false");
-    out = v->as_boolean();
-  }
-  void getString(const std::string& key, std::string& out) {
-    const toml::value* v = find(key);
-    if (v == nullptr) return;
-    if (!v->is_string()) fail(*v, key, "must be a string");
-    out = v->as_string();
-  }
-  template <std::size_t N>
-  void getArray(const std::string& key, std::array<double, N>& out, double lo, double hi) {
-    const toml::value* v = find(key);
-    if (v == nullptr) return;
-    if (!v->is_array() || v->as_array().size() != N) {
-      fail(*v, key, fmt::format("must be an array of {} numbers", N));
-    }
-    for (std::size_t i = 0; i < N; ++i) {
-      const double d = number(v->as_array()[i], key);
-      if (!std::isfinite(d) || d < lo || d > hi) {
-        fail(*v, key, fmt::format("values must lie in [{}, {}], got {}", lo, hi, d));
-      }
-      out[i] = d;
-    }
-  }
-  void finish() const {
-    for (const auto& [key, value] : table_.as_table()) {
-      if (known_.count(key) == 0) {
-        std::string list;
-        for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
-        fail(value, key, fmt::format("unknown key (known here: {})", list));
-      }
-    }
-  }
-
- private:
-  const toml::value& table_;
-  std::string prefix_;
-  std::string file_;
-  std::set<std::string> known_;
-};
+using Reader = TomlTableReader;
 
 void readRealism(Reader& r, Realism& x) {
   r.getDouble("read_noise_sigma", x.sensor.readNoiseSigma, 0, 64);
@@ -330,7 +240,7 @@ std::optional<Preset> parsePreset(const std::string& text, const std::string& na
     std::istringstream in(text);
     const toml::value root = toml::parse(in, name);
     return readPreset(root, name);
-  } catch (const PresetError& e) {
+  } catch (const TomlError& e) {
     if (error != nullptr) *error = e.message;
   } catch (const std::exception& e) {
     if (error != nullptr) *error = e.what();

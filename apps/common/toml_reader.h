@@ -1,0 +1,139 @@
+// SPDX-License-Identifier: Apache-2.0
+// Reads one TOML table with a clear message for every bad key: shared by every file we parse.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <initializer_list>
+#include <set>
+#include <string>
+#include <utility>
+
+#include <fmt/format.h>
+#include <toml.hpp>
+
+namespace edgetrack {
+
+/// Thrown by TomlTableReader only inside a parser, which runs before any frame: the parser's
+/// boundary turns it into its error message. Exceptions keep every check one line long there.
+struct TomlError {
+  std::string message;  ///< "FILE:LINE: key.path: why"
+};
+
+/// One TOML table. Every get* names the key as asked for, so finish() can refuse the keys nobody
+/// asked for: a misspelt key must not silently fall back to a default.
+class TomlTableReader {
+ public:
+  TomlTableReader(const toml::value& table, std::string prefix, std::string file)
+      : table_(table), prefix_(std::move(prefix)), file_(std::move(file)) {
+    if (!table_.is_table()) fail(table_, "", "must be a table");
+  }
+
+  [[noreturn]] void fail(const toml::value& at, const std::string& key,
+                         const std::string& why) const {
+    const std::string name = key.empty() ? prefix_ : (prefix_.empty() ? key : prefix_ + "." + key);
+    throw TomlError{fmt::format("{}: {}: {}", where(at), name, why)};
+  }
+
+  const toml::value* find(const std::string& key) {
+    known_.insert(key);
+    const auto& t = table_.as_table();
+    const auto it = t.find(key);
+    return it == t.end() ? nullptr : &it->second;
+  }
+
+  double number(const toml::value& v, const std::string& key) const {
+    if (v.is_floating()) return v.as_floating();
+    if (v.is_integer()) return static_cast<double>(v.as_integer());
+    fail(v, key, "must be a number");
+  }
+
+  void getString(const std::string& key, std::string& out,
+                 std::initializer_list<const char*> allowed = {}) {
+    const toml::value* v = find(key);
+    if (v == nullptr) return;
+    if (!v->is_string()) fail(*v, key, "must be a string");
+    std::string s = v->as_string();
+    if (allowed.size() > 0) {
+      bool ok = false;
+      std::string list;
+      for (const char* a : allowed) {
+        ok = ok || s == a;
+        list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", a);
+      }
+      if (!ok) fail(*v, key, fmt::format("must be one of {}, got \"{}\"", list, s));
+    }
+    out = std::move(s);
+  }
+
+  void getBool(const std::string& key, bool& out) {
+    const toml::value* v = find(key);
+    if (v == nullptr) return;
+    if (!v->is_boolean()) fail(*v, key, "must be true or false");
+    out = v->as_boolean();
+  }
+
+  /// A number that must be finite and lie in [lo, hi]; loOpen excludes lo itself.
+  void getDouble(const std::string& key, double& out, double lo, double hi, bool loOpen = false) {
+    const toml::value* v = find(key);
+    if (v == nullptr) return;
+    const double d = number(*v, key);
+    if (!std::isfinite(d)) fail(*v, key, fmt::format("must be a finite number, got {}", d));
+    if (d < lo || d > hi || (loOpen && d == lo)) {
+      fail(*v, key, fmt::format("must be {} {} and <= {}, got {}", loOpen ? ">" : ">=", lo, hi, d));
+    }
+    out = d;
+  }
+
+  template <typename Int>
+  void getInt(const std::string& key, Int& out, int64_t lo, int64_t hi) {
+    const toml::value* v = find(key);
+    if (v == nullptr) return;
+    if (!v->is_integer()) fail(*v, key, "must be an integer");
+    const int64_t i = v->as_integer();
+    if (i < lo || i > hi) fail(*v, key, fmt::format("must be in {}..{}, got {}", lo, hi, i));
+    out = static_cast<Int>(i);
+  }
+
+  template <std::size_t N>
+  void getArray(const std::string& key, std::array<double, N>& out, double lo, double hi) {
+    const toml::value* v = find(key);
+    if (v == nullptr) return;
+    if (!v->is_array() || v->as_array().size() != N) {
+      fail(*v, key, fmt::format("must be an array of {} numbers", N));
+    }
+    for (std::size_t i = 0; i < N; ++i) {
+      const double d = number(v->as_array()[i], key);
+      if (!std::isfinite(d) || d < lo || d > hi) {
+        fail(*v, key, fmt::format("values must lie in [{}, {}], got {}", lo, hi, d));
+      }
+      out[i] = d;
+    }
+  }
+
+  void finish() const {
+    for (const auto& [key, value] : table_.as_table()) {
+      if (known_.count(key) == 0) {
+        std::string list;
+        for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
+        fail(value, key, fmt::format("unknown key (known here: {})", list));
+      }
+    }
+  }
+
+ private:
+  std::string where(const toml::value& v) const {
+    const auto loc = v.location();
+    const std::string& file =
+        loc.file_name().empty() || loc.file_name() == "unknown file" ? file_ : loc.file_name();
+    return loc.line() == 0 ? file : fmt::format("{}:{}", file, loc.line());
+  }
+
+  const toml::value& table_;
+  std::string prefix_;
+  std::string file_;
+  std::set<std::string> known_;
+};
+
+}  // namespace edgetrack
