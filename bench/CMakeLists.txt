@@ -2,4 +2,4 @@
 # Google Benchmark programs; their figures go to docs/BENCHMARKS.md with the command that made them.
 find_package(benchmark REQUIRED)
 add_executable(tracker_bench tracker_bench.cpp)
-target_link_libraries(tracker_bench PRIVATE edgetrack_tracker edgetrack_sim benchmark::benchmark)
+target_link_libraries(tracker_bench PRIVATE edgetrack_app benchmark::benchmark)

@@ -5,6 +5,9 @@
 #include <cmath>
 #include <numbers>
 
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "sim_source/renderer.h"
 
 namespace edgetrack {
@@ -52,6 +55,23 @@ std::vector<MemorySource::Image> render(int count, bool withBoard, double distan
 
 std::vector<MemorySource::Image> renderBoardLoop(int count, std::string* error, double distanceM) {
   return render(count, true, distanceM, error);
+}
+
+bool prototypeSolve(const cv::Mat& gray, const CameraModel& camera) {
+  std::vector<cv::Point2f> corners;
+  if (!cv::findChessboardCorners(gray, cv::Size(9, 6), corners,
+                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+    return false;
+  }
+  cv::cornerSubPix(gray, corners, cv::Size(11, 11), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::MAX_ITER, 30, 0.001));
+  std::vector<cv::Point3f> object;
+  for (int j = 0; j < 6; ++j) {
+    for (int i = 0; i < 9; ++i) object.emplace_back(i * 0.005f, j * 0.005f, 0.0f);
+  }
+  const cv::Matx33d k(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  cv::Vec3d r, t;
+  return cv::solvePnP(object, corners, k, cv::noArray(), r, t);
 }
 
 std::vector<MemorySource::Image> renderEmptyFrame(std::string* error) {

@@ -5,7 +5,10 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core/mat.hpp>
+
 #include "capture/memory_source.h"
+#include "common/camera_model.h"
 
 namespace edgetrack {
 
@@ -18,5 +21,10 @@ std::vector<MemorySource::Image> renderBoardLoop(int count, std::string* error,
 
 /// One frame of the same camera with no board: the sky background only.
 std::vector<MemorySource::Image> renderEmptyFrame(std::string* error);
+
+/// The research prototype's solver, as its Flask server ran it on each picture, for the 9x6 board
+/// of 5 mm: findChessboardCorners (adaptive threshold + normalise), cornerSubPix (11x11),
+/// solvePnP. The baseline every speed figure is a ratio to. True if it found a pose.
+bool prototypeSolve(const cv::Mat& gray, const CameraModel& camera);
 
 }  // namespace edgetrack

@@ -103,19 +103,8 @@ int runBench(const BenchOptions& o) {
     for (int i = 0; i < 9; ++i) object.emplace_back(i * 0.005f, j * 0.005f, 0.0f);
   }
 
-  // (a) The research prototype's solver, as its Flask server ran it on each picture.
-  const Method prototype = [&](const cv::Mat& gray) {
-    std::vector<cv::Point2f> corners;
-    if (!cv::findChessboardCorners(gray, cv::Size(9, 6), corners,
-                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
-      return false;
-    }
-    cv::cornerSubPix(
-        gray, corners, cv::Size(11, 11), cv::Size(-1, -1),
-        cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::MAX_ITER, 30, 0.001));
-    cv::Vec3d r, t;
-    return cv::solvePnP(object, corners, k, cv::noArray(), r, t);
-  };
+  // (a) The research prototype's solver.
+  const Method prototype = [&](const cv::Mat& gray) { return prototypeSolve(gray, camera); };
   // (b) OpenCV's newer sector-based detector.
   const Method sectorBased = [&](const cv::Mat& gray) {
     std::vector<cv::Point2f> corners;
