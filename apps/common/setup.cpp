@@ -16,6 +16,10 @@
 namespace edgetrack {
 namespace {
 
+// Longest a frame waits for a full search in the daemon: a little over one frame at 30 Hz, and
+// within issue 4's 50 ms bound with the frame copy the worker needs.
+constexpr double kDaemonSearchBudgetMs = 40;
+
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 CheckerboardPattern patternOf(const TargetConfig& t) {
@@ -134,7 +138,7 @@ std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, st
     options.maxReprojectionErrorPx = config.maxReprojectionPx;
     // A frame never waits longer than this for the full search (OpenCV's can take minutes on a
     // noisy frame); the search goes on beside the pipeline and its result seeds tracking.
-    options.searchBudgetMs = 40;
+    options.searchBudgetMs = kDaemonSearchBudgetMs;
     auto tracker = CheckerboardTracker::create(t.id, spec, options, error);
     if (!tracker) {
       if (error) *error = fmt::format("{}: target {}: {}", config.path, t.id, *error);
