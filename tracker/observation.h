@@ -7,6 +7,7 @@
 
 #include "capture/frame.h"
 #include "common/pose.h"
+#include "common/tag_layout.h"
 
 namespace edgetrack {
 
@@ -41,6 +42,13 @@ struct TargetObservation {
   /// the camera frame), valid only if covarianceValid.
   std::array<double, 36> covariance{};
   double processingUs = 0;  ///< time this target took in this frame, microseconds
+  /// Planar targets: RMS reprojection error of the chosen pose over that of the other planar
+  /// (IPPE) solution, 0..1; near 1 the two are indistinguishable. 0: no alternative was solved.
+  double ambiguity = 0;
+  /// AprilTag ids whose corners went into the pose (one for a tag; the visible, inlying tags of
+  /// a tagged object); 0 for boards.
+  uint16_t tagCount = 0;
+  std::array<int16_t, kMaxLayoutTags> tagIds{};
 };
 
 struct TrackResult {

@@ -56,6 +56,11 @@ bool isValidPose(const lcmt_pose& m) {
   if (!std::isfinite(m.reprojection_error_px) || m.reprojection_error_px < 0) return false;
   if (m.corner_count < 0) return false;
   if (!std::isfinite(m.processing_us) || m.processing_us < 0) return false;
+  if (!std::isfinite(m.ambiguity) || m.ambiguity < 0 || m.ambiguity > 1) return false;
+  if (m.tag_count < 0 || m.tag_count > lcmt_pose::MAX_TAGS) return false;
+  for (int k = 0; k < lcmt_pose::MAX_TAGS; ++k) {
+    if (m.tag_ids[k] < 0 || (k >= m.tag_count && m.tag_ids[k] != 0)) return false;
+  }
   return true;
 }
 
@@ -74,6 +79,11 @@ bool isValidStatus(const lcmt_status& m) {
     const double rate = m.target_found_rate[i];
     if (!std::isfinite(rate) || rate < 0 || rate > 1) return false;
   }
+  if (m.time_in_state_us < 0) return false;
+  if (m.camera_losses < 0 || m.camera_reopens < 0 || m.camera_open_failures < 0) return false;
+  // errno values are small positive numbers (Linux: below 4096, as in IS_ERR_VALUE).
+  if (m.camera_last_errno < 0 || m.camera_last_errno >= 4096) return false;
+  if (m.camera_retry_in_us < 0) return false;
   return true;
 }
 

@@ -47,6 +47,15 @@ Pipeline::Pipeline(FrameSource& source, Tracker& tracker, Publisher& publisher,
   truth_.camera_id = options_.cameraId;
   status_.camera_id = options_.cameraId;
   intervalStartUtime_ = monotonicUtime();
+  stateSinceUtime_ = intervalStartUtime_;
+  // Once per pipeline, not per status: the daemon hands cameras over wrapped in a supervisor.
+  supervisor_ = dynamic_cast<const SupervisedSource*>(&source_);
+}
+
+void Pipeline::setState(int8_t state) {
+  if (state == state_) return;
+  state_ = state;
+  stateSinceUtime_ = monotonicUtime();
 }
 
 int Pipeline::step(int timeoutMs) {
@@ -65,10 +74,10 @@ int Pipeline::step(int timeoutMs) {
 
   const int trackRc = tracker_.process(view, result_);
   if (trackRc == -EINVAL) {
-    state_ = lcmt_status::STATE_CALIBRATION_MISMATCH;
+    setState(lcmt_status::STATE_CALIBRATION_MISMATCH);
   } else if (state_ == lcmt_status::STATE_STARTING ||
              state_ == lcmt_status::STATE_CALIBRATION_MISMATCH) {
-    state_ = lcmt_status::STATE_RUNNING;
+    setState(lcmt_status::STATE_RUNNING);
   }
   // Ground truth first: a monitor that sees a pose has already seen the truth of its frame.
   if (view.truth != nullptr) publishTruth(view);
@@ -107,6 +116,10 @@ void Pipeline::publishObservations(const FrameView& frame) {
     pose_.corner_count = obs.cornerCount;
     pose_.flags = static_cast<int32_t>(obs.flags | obsflags::kFound);
     pose_.processing_us = obs.processingUs;
+    pose_.ambiguity = obs.ambiguity;
+    pose_.tag_count = obs.tagCount;
+    for (int k = 0; k < lcmt_pose::MAX_TAGS; ++k)
+      pose_.tag_ids[k] = k < obs.tagCount ? obs.tagIds[static_cast<std::size_t>(k)] : 0;
     pose_.publish_utime = monotonicUtime();
     pose_.publish_wall_utime = wallUtime();
     if (publisher_.publishPose(pose_) == 0) {
@@ -147,6 +160,14 @@ void Pipeline::publishStatusIfDue(int64_t nowUtime, bool force) {
                                        ? static_cast<double>(intervalFound_[i]) / intervalFrames_
                                        : 0.0;
     intervalFound_[i] = 0;
+  }
+  status_.time_in_state_us = std::max<int64_t>(nowUtime - stateSinceUtime_, 0);
+  if (supervisor_ != nullptr) {
+    status_.camera_losses = static_cast<int64_t>(supervisor_->losses());
+    status_.camera_reopens = static_cast<int64_t>(supervisor_->reopens());
+    status_.camera_open_failures = supervisor_->openFailures();
+    status_.camera_last_errno = supervisor_->lastErrno();
+    status_.camera_retry_in_us = supervisor_->retryInUs(nowUtime);
   }
   publisher_.publishStatus(status_);
   latency_.reset();

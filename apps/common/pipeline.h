@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "apps/common/source_supervisor.h"
 #include "capture/frame_source.h"
 #include "tracker/observation.h"
 #include "tracker/tracker.h"
@@ -42,7 +43,7 @@ class Pipeline {
   void publishStatusIfDue(int64_t nowUtime, bool force = false);
 
   /// The state reported on the status channel (lcmt_status::STATE_*).
-  void setState(int8_t state) { state_ = state; }
+  void setState(int8_t state);
   int8_t state() const { return state_; }
 
   uint64_t posesPublished() const { return posesPublished_; }
@@ -65,6 +66,9 @@ class Pipeline {
   LatencyStats latency_;
 
   int8_t state_ = lcmt_status::STATE_STARTING;
+  int64_t stateSinceUtime_ = 0;  ///< when state_ last changed (time_in_state_us)
+  /// The source itself when it is a supervised camera: its loss/reopen counters go in the status.
+  const SupervisedSource* supervisor_ = nullptr;
   uint64_t framesProcessed_ = 0;
   uint64_t posesPublished_ = 0;
   uint64_t framesDroppedBySequence_ = 0;

@@ -55,6 +55,7 @@ int SupervisedSource::tryStart(int64_t now) {
                   lastError_ ? lastError_() : std::string(std::strerror(-rc)));
   }
   ++failedAttempts_;
+  lastErrno_ = -rc;
   nextAttemptUtime_ = now + backoffUs_;
   backoffUs_ = std::min(backoffUs_ * 2, options_.maxBackoffUs);
   return rc;
@@ -81,6 +82,7 @@ void SupervisedSource::lose(int rc, int64_t now) {
   inner_->stop();
   state_ = State::kCameraLost;
   ++losses_;
+  lastErrno_ = -rc;
   failedAttempts_ = 0;
   backoffUs_ = options_.initialBackoffUs;
   // A stalled or errored stream is restarted at once; an unplugged device needs a moment.
@@ -119,6 +121,11 @@ void SupervisedSource::requeue(const FrameView& frame) {
   FrameView inner = frame;
   inner.sequence -= sequenceOffset_;
   inner_->requeue(inner);
+}
+
+int64_t SupervisedSource::retryInUs(int64_t nowUtime) const {
+  if (state_ == State::kStreaming) return 0;
+  return std::max<int64_t>(nextAttemptUtime_ - nowUtime, 0);
 }
 
 int8_t SupervisedSource::reportedState(int8_t pipelineState) const {

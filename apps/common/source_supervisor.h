@@ -51,6 +51,14 @@ class SupervisedSource final : public FrameSource {
   int8_t reportedState(int8_t pipelineState) const;
   uint64_t losses() const { return losses_; }    ///< times the camera was lost
   uint64_t reopens() const { return reopens_; }  ///< successful starts after a loss or absence
+  /// Failed starts since the camera last streamed (0 while it streams).
+  int openFailures() const { return failedAttempts_; }
+  /// Positive errno of the last loss or failed start (ENODEV, EIO, ETIMEDOUT, ...); 0 if none yet.
+  /// Kept after the camera is back, so the cause of the last loss stays visible.
+  int lastErrno() const { return lastErrno_; }
+  /// Microseconds from `nowUtime` to the next attempt to open the camera; 0 while it streams or
+  /// when the attempt is due.
+  int64_t retryInUs(int64_t nowUtime) const;
   int64_t currentBackoffUs() const { return backoffUs_; }
   FrameSource& inner() { return *inner_; }
 
@@ -69,6 +77,7 @@ class SupervisedSource final : public FrameSource {
   uint64_t losses_ = 0;
   uint64_t reopens_ = 0;
   int failedAttempts_ = 0;
+  int lastErrno_ = 0;
   // Sequence numbers handed out keep increasing across reopens of sources that restart theirs.
   uint64_t sequenceOffset_ = 0;
   uint64_t lastSequence_ = 0;

@@ -28,7 +28,7 @@ struct Log2CsvOptions {
 constexpr const char* kHeader =
     "log_utime,channel,sequence,exposure_utime,available_utime,publish_utime,publish_wall_utime,"
     "camera_id,target_id,target_kind,x_m,y_m,z_m,qw,qx,qy,qz,reprojection_error_px,corner_count,"
-    "flags,processing_us,covariance_valid\n";
+    "flags,processing_us,covariance_valid,ambiguity,tag_ids\n";
 
 void writeRow(std::FILE* out, int64_t logUtime, const std::string& channel, const lcmt_pose& m) {
   fmt::print(out, "{},{},{},{},{},{},{},{},{},{},", logUtime, channel, m.sequence, m.exposure_utime,
@@ -37,8 +37,13 @@ void writeRow(std::FILE* out, int64_t logUtime, const std::string& channel, cons
   std::fprintf(out, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,", m.position_m[0],
                m.position_m[1], m.position_m[2], m.orientation_wxyz[0], m.orientation_wxyz[1],
                m.orientation_wxyz[2], m.orientation_wxyz[3], m.reprojection_error_px);
-  std::fprintf(out, "%d,%d,%.17g,%d\n", m.corner_count, m.flags, m.processing_us,
-               m.covariance_valid ? 1 : 0);
+  std::fprintf(out, "%d,%d,%.17g,%d,%.17g,", m.corner_count, m.flags, m.processing_us,
+               m.covariance_valid ? 1 : 0, m.ambiguity);
+  // The ids in one column, ';'-separated, so the column count never depends on the message.
+  for (int k = 0; k < m.tag_count && k < lcmt_pose::MAX_TAGS; ++k) {
+    std::fprintf(out, k == 0 ? "%d" : ";%d", m.tag_ids[k]);
+  }
+  std::fputc('\n', out);
 }
 
 struct FileCloser {

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -53,6 +54,13 @@ Pose poseOf(const double p[3], const double q[4]) {
   out.positionM = Eigen::Vector3d(p[0], p[1], p[2]);
   out.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
   return out;
+}
+
+// "ENODEV" for 19; "none" for 0 (the status field's "no error yet").
+const char* errnoName(int32_t err) {
+  if (err == 0) return "none";
+  const char* name = strerrorname_np(err);
+  return name != nullptr ? name : "unknown";
 }
 
 void printJson(const nlohmann::json& line) {
@@ -150,7 +158,13 @@ class Monitor {
                  {"pose_rate_hz", s.pose_rate_hz},
                  {"latency_p50_us", s.latency_p50_us},
                  {"latency_p99_us", s.latency_p99_us},
-                 {"latency_max_us", s.latency_max_us}});
+                 {"latency_max_us", s.latency_max_us},
+                 {"time_in_state_us", s.time_in_state_us},
+                 {"camera_losses", s.camera_losses},
+                 {"camera_reopens", s.camera_reopens},
+                 {"camera_open_failures", s.camera_open_failures},
+                 {"camera_last_error", errnoName(s.camera_last_errno)},
+                 {"camera_retry_in_us", s.camera_retry_in_us}});
     } else {
       std::string found;
       for (int i = 0; i < std::min<int>(s.num_targets, lcmt_status::MAX_TARGETS); ++i) {
@@ -162,6 +176,18 @@ class Monitor {
           stateName(s.state), static_cast<long long>(s.frames_received),
           static_cast<long long>(s.frames_dropped), s.frame_rate_hz, s.pose_rate_hz,
           s.latency_p50_us / 1e3, s.latency_p99_us / 1e3, s.latency_max_us / 1e3, found.c_str());
+      // A camera that has had trouble says so on a line of its own, with what the operator needs:
+      // how often, the cause, and when the next try is.
+      if (s.camera_losses > 0 || s.camera_open_failures > 0 ||
+          s.state == lcmt_status::STATE_CAMERA_LOST ||
+          s.state == lcmt_status::STATE_WAITING_FOR_CAMERA) {
+        std::printf(
+            "camera  %s for %.1f s, lost %lld times, reopened %lld, failed opens %d, last error "
+            "%s, next try in %.1f s\n",
+            stateName(s.state), s.time_in_state_us / 1e6, static_cast<long long>(s.camera_losses),
+            static_cast<long long>(s.camera_reopens), s.camera_open_failures,
+            errnoName(s.camera_last_errno), s.camera_retry_in_us / 1e6);
+      }
     }
     std::fflush(stdout);
   }

@@ -93,7 +93,7 @@ TEST(DecodeTest, CorruptedFingerprintIsRejected) {
 
 TEST(DecodeTest, PoseFieldContractsAreChecked) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::vector<lcmt_pose> bad(8, test::samplePose());
+  std::vector<lcmt_pose> bad(12, test::samplePose());
   bad[0].position_m[1] = nan;
   bad[1].orientation_wxyz[0] = 2.0;
   bad[2].orientation_wxyz[3] = std::numeric_limits<double>::infinity();
@@ -102,6 +102,10 @@ TEST(DecodeTest, PoseFieldContractsAreChecked) {
   bad[5].target_kind = 0;
   bad[6].reprojection_error_px = -1.0;
   bad[7].corner_count = -3;
+  bad[8].ambiguity = 1.5;
+  bad[9].tag_count = lcmt_pose::MAX_TAGS + 1;
+  bad[10].tag_ids[1] = -4;
+  bad[11].tag_ids[5] = 9;  // past tag_count
   for (std::size_t i = 0; i < bad.size(); ++i) {
     lcmt_pose out{};
     EXPECT_EQ(decodeVector(encodeToVector(bad[i]), &out), -EDOM) << "case " << i;
@@ -127,6 +131,23 @@ TEST(DecodeTest, StatusFieldContractsAreChecked) {
     lcmt_status out{};
     EXPECT_EQ(decodeVector(encodeToVector(bad[i]), &out), -EDOM) << "case " << i;
   }
+}
+
+TEST(DecodeTest, StatusCameraCountersMustBeNonNegative) {
+  std::vector<lcmt_status> bad(7, test::sampleStatus());
+  bad[0].time_in_state_us = -1;
+  bad[1].camera_losses = -1;
+  bad[2].camera_reopens = -1;
+  bad[3].camera_open_failures = -1;
+  bad[4].camera_last_errno = -19;  // a -errno where the positive errno belongs
+  bad[5].camera_last_errno = 4096;
+  bad[6].camera_retry_in_us = -1;
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    lcmt_status out{};
+    EXPECT_EQ(decodeVector(encodeToVector(bad[i]), &out), -EDOM) << "case " << i;
+  }
+  lcmt_status out{};
+  EXPECT_EQ(decodeVector(encodeToVector(test::sampleStatus()), &out), 0);
 }
 
 TEST(DecodeTest, TruthFieldContractsAreChecked) {

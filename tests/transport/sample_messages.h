@@ -43,6 +43,10 @@ inline lcmt_pose samplePose() {
   // lcm-gen makes each int32 constant its own enum; C++20 deprecates OR-ing two enums.
   m.flags = int32_t{lcmt_pose::FLAG_FOUND} | lcmt_pose::FLAG_REFINED | lcmt_pose::FLAG_TRACKED;
   m.processing_us = 3912.5;
+  m.ambiguity = 0.25;
+  m.tag_count = 2;
+  m.tag_ids[0] = 3;
+  m.tag_ids[1] = 586;
   return m;
 }
 
@@ -68,6 +72,12 @@ inline lcmt_status sampleStatus() {
     m.target_id[i] = 10 + i;
     m.target_found_rate[i] = 1.0 - 0.25 * i;
   }
+  m.time_in_state_us = 4200000;
+  m.camera_losses = 3;
+  m.camera_reopens = 2;
+  m.camera_open_failures = 5;
+  m.camera_last_errno = 19;  // ENODEV
+  m.camera_retry_in_us = 750000;
   return m;
 }
 
@@ -106,6 +116,9 @@ inline void expectSame(const lcmt_pose& a, const lcmt_pose& b) {
   EXPECT_EQ(a.corner_count, b.corner_count);
   EXPECT_EQ(a.flags, b.flags);
   EXPECT_EQ(a.processing_us, b.processing_us);
+  EXPECT_EQ(a.ambiguity, b.ambiguity);
+  EXPECT_EQ(a.tag_count, b.tag_count);
+  for (int i = 0; i < lcmt_pose::MAX_TAGS; ++i) EXPECT_EQ(a.tag_ids[i], b.tag_ids[i]) << i;
 }
 
 inline void expectSame(const lcmt_status& a, const lcmt_status& b) {
@@ -129,6 +142,12 @@ inline void expectSame(const lcmt_status& a, const lcmt_status& b) {
     EXPECT_EQ(a.target_id[i], b.target_id[i]) << i;
     EXPECT_EQ(a.target_found_rate[i], b.target_found_rate[i]) << i;
   }
+  EXPECT_EQ(a.time_in_state_us, b.time_in_state_us);
+  EXPECT_EQ(a.camera_losses, b.camera_losses);
+  EXPECT_EQ(a.camera_reopens, b.camera_reopens);
+  EXPECT_EQ(a.camera_open_failures, b.camera_open_failures);
+  EXPECT_EQ(a.camera_last_errno, b.camera_last_errno);
+  EXPECT_EQ(a.camera_retry_in_us, b.camera_retry_in_us);
 }
 
 inline void expectSame(const lcmt_truth& a, const lcmt_truth& b) {

@@ -19,7 +19,7 @@ public class DumpPoses {
     int poses = 0, statuses = 0, truths = 0, running = 0;
     System.out.println("log_utime,channel,sequence,exposure_utime,available_utime,publish_utime,"
         + "publish_wall_utime,camera_id,target_id,target_kind,x_m,y_m,z_m,qw,qx,qy,qz,"
-        + "reprojection_error_px,corner_count,flags,processing_us,covariance_valid");
+        + "reprojection_error_px,corner_count,flags,processing_us,covariance_valid,ambiguity,tag_ids");
     while (true) {
       Log.Event e;
       try {
@@ -40,7 +40,11 @@ public class DumpPoses {
         for (double v : m.orientation_wxyz) b.append(',').append(v);
         b.append(',').append(m.reprojection_error_px).append(',').append(m.corner_count)
             .append(',').append(m.flags).append(',').append(m.processing_us).append(',')
-            .append(m.covariance_valid ? 1 : 0);
+            .append(m.covariance_valid ? 1 : 0).append(',').append(m.ambiguity).append(',');
+        for (int k = 0; k < m.tag_count; k++) {
+          if (k > 0) b.append(';');
+          b.append(m.tag_ids[k]);
+        }
         System.out.println(b);
       } else if (e.channel.equals(args[2])) {
         lcmt_status s = new lcmt_status(e.data);
