@@ -459,16 +459,23 @@ bool CheckerboardTracker::solve(const CameraModel& camera, const Pose* warmStart
     if (best < 0 || errors[s] < errors[best]) best = s;
   }
   if (best < 0 || !std::isfinite(errors[best])) return false;
-  // Ambiguous: another, clearly different pose explains the corners almost as well.
+  // The other planar solution: the best-fitting refined candidate that is a clearly different
+  // pose. Candidates that refined into the chosen pose (the two IPPE solves give each solution
+  // twice; a weak alternative can slide into the better minimum) are no alternative, so a board
+  // whose second solution does not survive refinement reports 0, as tracking mode does.
+  int alternative = -1;
   for (int s = 0; s < used; ++s) {
     if (s == best || !std::isfinite(errors[s])) continue;
     const double angleDeg =
         rotationAngleBetween(candidates[s].orientation, candidates[best].orientation) * 180.0 /
         std::numbers::pi;
-    if (errors[best] > 0 && errors[best] / errors[s] > options_.ambiguityRatio &&
-        angleDeg > options_.ambiguityMinAngleDeg) {
-      out.flags |= obsflags::kAmbiguous;
-    }
+    if (angleDeg <= options_.ambiguityMinAngleDeg) continue;
+    if (alternative < 0 || errors[s] < errors[alternative]) alternative = s;
+  }
+  if (alternative >= 0 && errors[alternative] > 0) {
+    out.ambiguity = std::clamp(errors[best] / errors[alternative], 0.0, 1.0);
+    // Ambiguous: another, clearly different pose explains the corners almost as well.
+    if (out.ambiguity > options_.ambiguityRatio) out.flags |= obsflags::kAmbiguous;
   }
   const Pose& pose = candidates[best];
   if (!pose.positionM.allFinite() || !pose.orientation.coeffs().allFinite()) return false;

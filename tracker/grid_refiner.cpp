@@ -13,8 +13,11 @@ namespace {
 
 using Homography = Eigen::Matrix3d;
 
-// Direct linear transform from grid coordinates (i, j) to image points, with Hartley's
-// normalisation of the image side. Fixed-size maths: no allocation.
+// Least-squares homography from grid coordinates (i, j) to image points with h33 = 1, both sides
+// normalised (Hartley). The grid's centre maps near the image centroid, i.e. near the normalised
+// origin, so h33 is far from 0 and fixing it loses nothing; an 8x8 LDLT is several times cheaper
+// than the 9x9 eigen-decomposition of the homogeneous form, and the homography only places the
+// sampling bands (the corners come from the fitted lines). Fixed-size maths: no allocation.
 bool fitHomography(const std::vector<cv::Point2f>& image, int nx, int ny, Homography& h) {
   const int n = nx * ny;
   double mx = 0, my = 0;
@@ -25,34 +28,42 @@ bool fitHomography(const std::vector<cv::Point2f>& image, int nx, int ny, Homogr
   mx /= n;
   my /= n;
   double spread = 0;
-  for (const cv::Point2f& p : image) spread += std::hypot(p.x - mx, p.y - my);
+  for (const cv::Point2f& p : image) {
+    const double dx = p.x - mx, dy = p.y - my;
+    spread += std::sqrt(dx * dx + dy * dy);  // not std::hypot: several times slower, no need
+  }
   spread /= n;
   if (!(spread > 0)) return false;
   const double s = std::sqrt(2.0) / spread;
   // Grid coordinates are normalised the same way around the grid's centre.
   const double gx = 0.5 * (nx - 1), gy = 0.5 * (ny - 1);
   const double gs = std::sqrt(2.0) / std::max(1.0, 0.5 * std::hypot(gx, gy));
-  Eigen::Matrix<double, 9, 9> ata = Eigen::Matrix<double, 9, 9>::Zero();
+  using Matrix8 = Eigen::Matrix<double, 8, 8>;
+  using Vector8 = Eigen::Matrix<double, 8, 1>;
+  Matrix8 ata = Matrix8::Zero();
+  Vector8 atb = Vector8::Zero();
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
       const cv::Point2f& p = image[static_cast<std::size_t>(j * nx + i)];
       const double x = (i - gx) * gs, y = (j - gy) * gs;
       const double u = (p.x - mx) * s, v = (p.y - my) * s;
-      Eigen::Matrix<double, 9, 1> r1, r2;
-      r1 << x, y, 1, 0, 0, 0, -u * x, -u * y, -u;
-      r2 << 0, 0, 0, x, y, 1, -v * x, -v * y, -v;
-      ata += r1 * r1.transpose() + r2 * r2.transpose();
+      Vector8 r1, r2;
+      r1 << x, y, 1, 0, 0, 0, -u * x, -u * y;
+      r2 << 0, 0, 0, x, y, 1, -v * x, -v * y;
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(r1);
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+      atb += r1 * u + r2 * v;
     }
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(ata);
-  if (eig.info() != Eigen::Success) return false;
-  const Eigen::Matrix<double, 9, 1> e = eig.eigenvectors().col(0);
+  const Eigen::LDLT<Matrix8> ldlt(ata);  // reads the lower triangle only
+  if (ldlt.info() != Eigen::Success) return false;
+  const Vector8 e = ldlt.solve(atb);
   Homography hn;
-  hn << e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8);
-  Homography tImage, tGrid;
-  tImage << s, 0, -s * mx, 0, s, -s * my, 0, 0, 1;
+  hn << e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), 1;
+  Homography tImageInverse, tGrid;
+  tImageInverse << 1 / s, 0, mx, 0, 1 / s, my, 0, 0, 1;
   tGrid << gs, 0, -gs * gx, 0, gs, -gs * gy, 0, 0, 1;
-  h = tImage.inverse() * hn * tGrid;
+  h = tImageInverse * hn * tGrid;
   return h.allFinite();
 }
 
@@ -75,7 +86,7 @@ GridRefiner::GridRefiner(int innerCornersX, int innerCornersY, const GridRefiner
 }
 
 int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf,
-                               double margin) {
+                               double margin, int stride) {
   const double dx = b.x - a.x, dy = b.y - a.y;
   const bool alongColumns = std::abs(dx) >= std::abs(dy);  // the line is closer to horizontal
   // Walk the major axis (t), measure the edge along the minor axis (s) of each pixel column/row.
@@ -89,7 +100,7 @@ int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b
   const int sLimit = alongColumns ? gray.rows : gray.cols;
   const int half = static_cast<int>(std::ceil(bandHalf));
   int added = 0;
-  for (int t = std::max(first, 0); t <= std::min(last, tLimit - 1); ++t) {
+  for (int t = std::max(first, 0); t <= std::min(last, tLimit - 1); t += stride) {
     const double sPred = s0 + (t - t0) * ds / dt;
     const int lo = static_cast<int>(std::lround(sPred)) - half;
     const int hi = static_cast<int>(std::lround(sPred)) + half;
@@ -137,9 +148,10 @@ bool GridRefiner::fitLine(std::size_t first, std::size_t last, Line& line, doubl
     sxy += x * y;
     syy += y * y;
   }
-  // Total least squares: the normal is the eigenvector of the smaller eigenvalue.
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(
-      (Eigen::Matrix2d() << sxx, sxy, sxy, syy).finished());
+  // Total least squares: the normal is the eigenvector of the smaller eigenvalue. The 2x2
+  // closed form: the iterative solver cost more than the sampling of a short line.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig;
+  eig.computeDirect((Eigen::Matrix2d() << sxx, sxy, sxy, syy).finished());
   const Eigen::Vector2d normal = eig.eigenvectors().col(0);
   line.nx = normal.x();
   line.ny = normal.y();
@@ -199,6 +211,9 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
     const double band = wide ? firstBand : bandHalf;
     // Wide bands reach further along the line towards the crossing edges: sample less of it.
     const double margin = wide ? 0.35 : options_.segmentMargin;
+    // The wide pass only re-centres the bands for the narrow one, which measures the corners:
+    // every other pixel column is plenty for that and halves its cost.
+    const int stride = wide ? 2 : 1;
     Homography h;
     if (!fitHomography(current, nx_, ny_, h)) return false;
     for (int j = -1; j <= ny_; ++j) {
@@ -216,8 +231,8 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
         const cv::Point2d a = rowLine ? grid_[gridIndex(s, index)] : grid_[gridIndex(index, s)];
         const cv::Point2d b =
             rowLine ? grid_[gridIndex(s + 1, index)] : grid_[gridIndex(index, s + 1)];
-        sampleSegment(gray, a, b, band, margin);
-        expected += (1 - 2 * margin) * std::max(std::abs(b.x - a.x), std::abs(b.y - a.y));
+        sampleSegment(gray, a, b, band, margin, stride);
+        expected += (1 - 2 * margin) * std::max(std::abs(b.x - a.x), std::abs(b.y - a.y)) / stride;
       }
       // A real grid line shows its edge along nearly all of its length; a line found on only
       // part of it is another edge (the board's outline, a neighbouring line) or a blemish.

@@ -74,9 +74,10 @@ class GridRefiner {
     double nx = 0, ny = 0, c = 0;
   };
 
-  // Samples the edge between two image points into samples_; returns how many it added.
+  // Samples the edge between two image points into samples_, every `stride`-th pixel column
+  // (or row); returns how many it added.
   int sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf,
-                    double margin);
+                    double margin, int stride);
   bool fitLine(std::size_t first, std::size_t last, Line& line, double& rms) const;
 
   int nx_;

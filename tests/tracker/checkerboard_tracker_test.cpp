@@ -230,6 +230,28 @@ TEST_F(CheckerboardTrackerTest, ReportsCovariance) {
               std::sqrt(o.covariance[35]) / kDeg);
 }
 
+TEST_F(CheckerboardTrackerTest, ReportsThePlanarAmbiguity) {
+  // Near, perspective tells the two planar solutions apart; far, it hardly can, so the other
+  // solution fits almost as well and the ratio moves towards 1.
+  CheckerboardOptions options;
+  options.fastCheck = false;  // the far board's squares are below FAST_CHECK's limit
+  dut_ = make(options);
+  const TargetObservation nearTilted =
+      track(renderBoard(board_, boardPoseFacing(board_, 0.25, {0, 35 * kDeg, 0}), camera_));
+  const TargetObservation farTilted =
+      track(renderBoard(board_, boardPoseFacing(board_, 0.7, {0, 15 * kDeg, 0}), camera_));
+  ASSERT_TRUE(nearTilted.found);
+  ASSERT_TRUE(farTilted.found);
+  for (const TargetObservation* o : {&nearTilted, &farTilted}) {
+    EXPECT_GT(o->ambiguity, 0.0);
+    EXPECT_LE(o->ambiguity, 1.0);
+    EXPECT_EQ((o->flags & obsflags::kAmbiguous) != 0, o->ambiguity > options.ambiguityRatio);
+  }
+  EXPECT_LT(nearTilted.ambiguity, farTilted.ambiguity);
+  std::printf("[  figures ] ambiguity at 0.25 m %.4f, at 0.7 m %.4f\n", nearTilted.ambiguity,
+              farTilted.ambiguity);
+}
+
 TEST_F(CheckerboardTrackerTest, RefusesPoseAboveReprojectionThreshold) {
   CheckerboardOptions options;
   options.maxReprojectionErrorPx = 1e-4;
@@ -371,6 +393,11 @@ TEST_F(CheckerboardTrackingTest, TracksAfterTheFirstFrameAsAccuratelyAsFullSearc
     EXPECT_LT(errors(o, truth).angleDeg, kMaxAngleErrorDeg) << frame;
     // The same corners, refined the same way: the two modes agree far inside the tolerance.
     EXPECT_LT((o.pose.positionM - f.pose.positionM).norm(), 0.02e-3) << frame;
+    // Tracking solves no second planar solution; the full search does.
+    if (frame > 0) {
+      EXPECT_EQ(o.ambiguity, 0.0) << frame;
+    }
+    EXPECT_GT(f.ambiguity, 0.0) << frame;
   }
   std::printf("[  figures ] path of 12 frames: worst angle error tracked %.4f deg, full %.4f deg\n",
               worstTracked, worstFull);
