@@ -17,6 +17,8 @@
 
 #include <Eigen/Dense>
 
+#include "sim_source/tag_pattern.h"
+
 namespace edgetrack {
 namespace {
 
@@ -101,11 +103,13 @@ void main() {
 )";
 
 // One point sprite per place where the separable filter is only approximate: every grid point of
-// the squares (inner corners, and where square edges meet the squares' border) and the four
-// corners of the outline. Vertex i < cols * rows is grid point (i % cols - 1, i / cols - 1).
+// the squares (inner corners, and where square edges meet the squares' border) or of a tag's
+// cells, and the four corners of the outline. Vertex i < cols * rows is grid point
+// (i % cols, i / cols) + uPointOrigin.
 constexpr const char* kCornerVertexShader = R"(
 uniform mat3 uPointH;        // board (squares) -> normalised image point, homogeneous
-uniform ivec2 uPointGrid;    // squaresX, squaresY
+uniform ivec2 uPointGrid;    // squaresX, squaresY (a tag: its cells across, twice)
+uniform float uPointOrigin;  // the first grid point's coordinate: -1 for boards, 0 for tags
 uniform vec4 uPointOutline;  // outline in squares
 uniform vec2 uPointFocal;
 uniform vec2 uPointCentre;
@@ -119,7 +123,7 @@ void main() {
   int gridPoints = cols * (uPointGrid.y + 1);
   vec2 b;
   if (gl_VertexID < gridPoints) {
-    b = vec2(float(gl_VertexID % cols - 1), float(gl_VertexID / cols - 1));
+    b = vec2(float(gl_VertexID % cols), float(gl_VertexID / cols)) + uPointOrigin;
   } else {
     int c = gl_VertexID - gridPoints;
     b = vec2(c % 2 == 0 ? uPointOutline.x : uPointOutline.z,
@@ -144,25 +148,35 @@ void main() {
 )";
 
 // Compiled three times: BACKGROUND (the background alone), SCENE (one analytic evaluation per
-// pixel) and REFINE (supersampled, for the corner sprites).
+// pixel) and REFINE (supersampled, for the corner sprites); SCENE and REFINE again with TAGS for
+// scenes that hold tags.
 //
 // llvmpipe runs both sides of every branch under a lane mask and leaves a loop only when all
 // lanes are done, so the cost is what the code contains, not what it takes: the target loop is
 // a do-while (no extra masked pass at the end) and supersampling lives in its own program.
 //
 // Board coordinates are in units of squares, so square edges sit at integers and the checker is
-// black where floor(x) + floor(y) is even (square (i, j) spans (i-1, i] x (j-1, j]).
+// black where floor(x) + floor(y) is even (square (i, j) spans (i-1, i] x (j-1, j]). Tag
+// coordinates are in units of cells with the grid's first corner at 0, so cell (col, row) spans
+// [col, col+1) x [row, row+1).
+static_assert(kMaxSceneTargets == 32, "the fragment shader's kMaxTargets must match");
 constexpr const char* kFragmentShader = R"(
 precision highp float;
 precision highp int;
 
-const int kMaxTargets = 16;
+const int kMaxTargets = 32;  // kMaxSceneTargets
 
 uniform int uCount;
-uniform mat3 uHinv[kMaxTargets];     // normalised image point (x, y, 1) -> board (squares), w = 1/z
+uniform mat3 uHinv[kMaxTargets];     // normalised image point (x, y, 1) -> pattern units, w = 1/z
 uniform vec4 uSquares[kMaxTargets];  // checker area in squares: xmin, ymin, xmax, ymax
-uniform vec4 uOutline[kMaxTargets];  // printed area (squares + margin) in squares
-uniform vec2 uShade[kMaxTargets];    // x: light factor, y: 1 printed face seen, 0 back seen
+uniform vec4 uOutline[kMaxTargets];  // printed area (squares + margin, or paper) in units
+// x: light factor; y: 1 printed face seen, 0 back seen, -1 hidden (a solid's back face);
+// z: the index of the first target of its solid (its own index for a free-standing sheet)
+uniform vec4 uShade[kMaxTargets];
+#if defined(TAGS)
+uniform vec4 uTag[kMaxTargets];      // x: cells across (0: a board), y: mean black of the cells
+uniform uvec4 uCells[kMaxTargets];   // bit row * cells + col: that cell is black
+#endif
 uniform vec2 uFocal;
 uniform vec2 uCentre;
 uniform vec3 uAlbedo;                // black, white, back
@@ -222,6 +236,39 @@ float clippedSquareWave(float p, float lo, float hi, Spread s) {
   float value = mix(left, right, coverage(p - k, s));
   return value * clamp(2.0 - 4.0 * s.h1, 0.0, 1.0);
 }
+
+#if defined(TAGS)
+float cellBlack(uvec4 cells, int across, int col, int row) {
+  bool inside = col >= 0 && row >= 0 && col < across && row < across;
+  int n = clamp(row * across + col, 0, 127);
+  uint word = cells[n >> 5];
+  return inside ? float((word >> uint(n & 31)) & 1u) : 0.0;
+}
+
+// Mean blackness of the tag's cells over the footprint at p: the separable filter of each of the
+// 3 x 3 cells around p, exact for straight cell edges while the footprint reaches no further than
+// one cell either side; the weight that falls beyond goes to the cells' mean.
+float tagBlack(vec2 p, Spread sx, Spread sy, vec4 tag, uvec4 cells) {
+  vec2 k = floor(p);
+  vec2 f = p - k;
+  vec4 ex = vec4(coverage(f.x + 1.0, sx), coverage(f.x, sx), coverage(f.x - 1.0, sx),
+                 coverage(f.x - 2.0, sx));
+  vec4 ey = vec4(coverage(f.y + 1.0, sy), coverage(f.y, sy), coverage(f.y - 1.0, sy),
+                 coverage(f.y - 2.0, sy));
+  vec3 wx = ex.xyz - ex.yzw;  // cells k-1, k, k+1
+  vec3 wy = ey.xyz - ey.yzw;
+  int across = int(tag.x);
+  ivec2 c = ivec2(k) - 1;
+  float sum = 0.0;
+  for (int r = 0; r < 3; ++r) {
+    float row = cellBlack(cells, across, c.x, c.y + r) * wx.x +
+                cellBlack(cells, across, c.x + 1, c.y + r) * wx.y +
+                cellBlack(cells, across, c.x + 2, c.y + r) * wx.z;
+    sum += row * wy[r];
+  }
+  return sum + (1.0 - (ex.x - ex.w) * (ey.x - ey.w)) * tag.y;
+}
+#endif
 
 uint hash(uvec3 v) {
   uint h = v.x * 0x8da6b343u ^ v.y * 0xd8163841u ^ v.z * 0xcb1ab31fu;
@@ -295,6 +342,21 @@ vec2 undistortPoint(vec2 target, out mat2 jacInv) {
 }
 #endif
 
+// Files a layer of 1/z `w`, coverage `a` and coverage-weighted radiance `ar` among the two
+// nearest so far (w0 nearer than w1).
+void keepNearest(float w, float a, float ar, inout float w0, inout float a0, inout float r0,
+                 inout float w1, inout float a1, inout float r1) {
+  if (!(a > 0.0)) return;
+  float alpha = min(a, 1.0);
+  float radiance = ar / a;
+  if (w > w0) {
+    w1 = w0; a1 = a0; r1 = r0;
+    w0 = w; a0 = alpha; r0 = radiance;
+  } else if (w > w1) {
+    w1 = w; a1 = alpha; r1 = radiance;
+  }
+}
+
 // Radiance of what the ray through `pixel` sees, box-filtered over a square footprint of `size`
 // pixels.
 vec3 shade(vec2 pixel, float size) {
@@ -314,6 +376,11 @@ vec3 shade(vec2 pixel, float size) {
   float a1 = 0.0;
   float r0 = 0.0;
   float r1 = 0.0;
+  // The solid (or sheet) being summed: its coverage, coverage-weighted radiance, nearest 1/z.
+  float group = uShade[0].z;
+  float ga = 0.0;
+  float gr = 0.0;
+  float gw = 0.0;
   int i = 0;
   do {
     mat3 h = uHinv[i];
@@ -340,20 +407,32 @@ vec3 shade(vec2 pixel, float size) {
     vec4 s = uSquares[i];
     float black = 0.5 * (span(b.x, s.x, s.z, sx) * span(b.y, s.y, s.w, sy) +
                          clippedSquareWave(b.x, s.x, s.z, sx) * clippedSquareWave(b.y, s.y, s.w, sy));
-    float albedo = uShade[i].y > 0.5 ? mix(uAlbedo.y, uAlbedo.x, black) : uAlbedo.z;
-    float radiance = albedo * uShade[i].x;
-    // Keep the two nearest layers (largest 1/z) so a nearer board's anti-aliased outline blends
-    // over the board behind it rather than over the background.
+#if defined(TAGS)
+    vec4 tag = uTag[i];
+    black = tag.x > 0.0 ? tagBlack(b, sx, sy, tag, uCells[i]) : black;
+#endif
+    vec4 sh = uShade[i];
+    float albedo = sh.y > 0.5 ? mix(uAlbedo.y, uAlbedo.x, black) : uAlbedo.z;
+    float radiance = albedo * sh.x;
+    alpha = sh.y < -0.5 ? 0.0 : alpha;
+    // Keep the two nearest layers (largest 1/z) so a nearer target's anti-aliased outline blends
+    // over the target behind it rather than over the background. The faces of one convex solid
+    // tile its outline without overlapping, so their coverages add into one layer.
+    if (sh.z != group) {
+      keepNearest(gw, ga, gr, w0, a0, r0, w1, a1, r1);
+      group = sh.z;
+      ga = 0.0;
+      gr = 0.0;
+      gw = 0.0;
+    }
     if (alpha > 0.0 && i < uCount) {  // the loop runs once even for an empty scene
-      if (q.z > w0) {
-        w1 = w0; a1 = a0; r1 = r0;
-        w0 = q.z; a0 = alpha; r0 = radiance;
-      } else if (q.z > w1) {
-        w1 = q.z; a1 = alpha; r1 = radiance;
-      }
+      ga += alpha;
+      gr += alpha * radiance;
+      gw = max(gw, q.z);
     }
     ++i;
   } while (i < uCount);
+  keepNearest(gw, ga, gr, w0, a0, r0, w1, a1, r1);
   return mix(mix(backgroundAt(pixel), vec3(r1), a1), vec3(r0), a0);
 }
 
@@ -535,7 +614,10 @@ struct Program {
   GLint clutter = -1;
   GLint distK = -1;
   GLint distK3 = -1;
+  GLint tag = -1;
+  GLint cells = -1;
   // Corner sprites only.
+  GLint pointOrigin = -1;
   GLint pointH = -1;
   GLint pointGrid = -1;
   GLint pointOutline = -1;
@@ -556,24 +638,33 @@ struct Renderer::Impl {
   Program backgroundProgram;
   Program sceneProgram;
   Program refineProgram;
+  Program sceneTagProgram;  // SCENE and REFINE with TAGS: for scenes that hold a tag
+  Program refineTagProgram;
   GlName<deleteVertexArray> vertexArray;
   Target gray;
   Target colour;
 
   CameraModel camera;
+  std::unique_ptr<TagCodebook> codebook;
   double maxIdealR2 = 0;  // distortion only: the largest squared normalised radius of a pixel
   std::vector<uint8_t> scratch;  // width * height * 4, for readbacks that need converting
   std::array<char, 256> rendererName{};
   std::array<char, 256> lastError{};
 
   // Per-frame staging, sized once.
-  std::array<float, kMaxTargets * 9> hinv{};
-  std::array<float, kMaxTargets * 9> forward{};
-  std::array<float, kMaxTargets * 4> squares{};
-  std::array<float, kMaxTargets * 4> outline{};
-  std::array<float, kMaxTargets * 2> shade{};
-  std::array<std::array<int, 4>, kMaxTargets> scissor{};  // x, y, w, h; w = 0: not visible
-  std::array<bool, kMaxTargets> refineTarget{};
+  static constexpr std::size_t kN = kMaxSceneTargets;
+  std::array<float, kN * 9> hinv{};
+  std::array<float, kN * 9> forward{};
+  std::array<float, kN * 4> squares{};
+  std::array<float, kN * 4> outline{};
+  std::array<float, kN * 4> shade{};
+  std::array<float, kN * 4> tag{};
+  std::array<uint32_t, kN * 4> cells{};
+  std::array<std::array<int, 4>, kN> scissor{};  // x, y, w, h; w = 0: nothing to draw
+  std::array<bool, kN> refineTarget{};
+  std::array<std::array<int, 2>, kN> refineGrid{};  // grid points across and down, minus one
+  std::array<float, kN> refineOrigin{};
+  bool anyTag = false;
 
   ~Impl() {
     if (context.get() != EGL_NO_CONTEXT) context.makeCurrent();
@@ -585,8 +676,12 @@ struct Renderer::Impl {
                   int preferredBytes, std::string* error);
   bool link(Program& out, const char* vertexSource, const char* define, std::string* error);
   int stageScene(const Scene& scene);
-  void imageBox(const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
-                const CheckerboardPattern& board, std::array<int, 4>& out) const;
+  void imageBox(const Eigen::Matrix3d& r, const Eigen::Vector3d& t, double x0, double y0, double x1,
+                double y1, std::array<int, 4>& out) const;
+  int stageBoard(uint32_t i, const SceneTarget& target, const Eigen::Matrix3d& r,
+                 const Eigen::Vector3d& t);
+  int stageTag(uint32_t i, const SceneTarget& target, const Eigen::Matrix3d& r,
+               const Eigen::Vector3d& t);
   void upload(const Program& p, const Scene& scene, bool grayOut) const;
 };
 
@@ -666,6 +761,9 @@ bool Renderer::Impl::link(Program& out, const char* vertexSource, const char* de
   out.clutter = glGetUniformLocation(p, "uClutter");
   out.distK = glGetUniformLocation(p, "uDistK");
   out.distK3 = glGetUniformLocation(p, "uDistK3");
+  out.tag = glGetUniformLocation(p, "uTag");
+  out.cells = glGetUniformLocation(p, "uCells");
+  out.pointOrigin = glGetUniformLocation(p, "uPointOrigin");
   out.pointDistK = glGetUniformLocation(p, "uPointDistK");
   out.pointDistK3 = glGetUniformLocation(p, "uPointDistK3");
   out.pointH = glGetUniformLocation(p, "uPointH");
@@ -681,6 +779,10 @@ bool Renderer::Impl::link(Program& out, const char* vertexSource, const char* de
   }
   if (std::strcmp(define, "#define BACKGROUND\n") != 0 && (out.hinv < 0 || out.shade < 0)) {
     setError(error, "shader program (%s) lacks its target uniforms", define);
+    return false;
+  }
+  if (std::strstr(define, "TAGS") != nullptr && (out.tag < 0 || out.cells < 0)) {
+    setError(error, "shader program (%s) lacks its tag uniforms", define);
     return false;
   }
   return true;
@@ -736,6 +838,8 @@ bool Renderer::Impl::setUp(const CameraModel& model, std::string* error) {
       return false;
     }
   }
+  codebook = TagCodebook::create(error);
+  if (codebook == nullptr) return false;
   if (!display.acquire(error)) return false;
   if (eglBindAPI(EGL_OPENGL_ES_API) != EGL_TRUE) {
     setError(error, "eglBindAPI(GLES) failed: EGL error 0x%x", eglGetError());
@@ -776,6 +880,10 @@ bool Renderer::Impl::setUp(const CameraModel& model, std::string* error) {
     return false;
   if (!link(sceneProgram, kFullScreenVertexShader, "#define SCENE\n", error)) return false;
   if (!link(refineProgram, kCornerVertexShader, "#define REFINE\n", error)) return false;
+  if (!link(sceneTagProgram, kFullScreenVertexShader, "#define SCENE\n#define TAGS\n", error))
+    return false;
+  if (!link(refineTagProgram, kCornerVertexShader, "#define REFINE\n#define TAGS\n", error))
+    return false;
 
   GLuint vao = 0;
   glGenVertexArrays(1, &vao);
@@ -797,16 +905,12 @@ bool Renderer::Impl::setUp(const CameraModel& model, std::string* error) {
   return true;
 }
 
-void Renderer::Impl::imageBox(const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
-                              const CheckerboardPattern& board, std::array<int, 4>& out) const {
-  // A board wholly in front of the camera projects inside the hull of its projected corners, so
-  // only the pixels of that box need the scene program. Otherwise every pixel might see it.
+void Renderer::Impl::imageBox(const Eigen::Matrix3d& r, const Eigen::Vector3d& t, double x0,
+                              double y0, double x1, double y1, std::array<int, 4>& out) const {
+  // A target wholly in front of the camera projects inside the hull of its projected outline
+  // (x0..x1, y0..y1 in its frame, metres), so only the pixels of that box need the scene
+  // program. Otherwise every pixel might see it.
   const double kPadPx = camera.hasDistortion() ? 4.0 : 2.0;
-  const double s = board.squareSizeM;
-  const double x0 = -s - board.marginM;
-  const double y0 = -s - board.marginM;
-  const double x1 = (board.squaresX - 1) * s + board.marginM;
-  const double y1 = (board.squaresY - 1) * s + board.marginM;
   double umin = 1e30;
   double vmin = 1e30;
   double umax = -1e30;
@@ -858,10 +962,117 @@ void Renderer::Impl::imageBox(const Eigen::Matrix3d& r, const Eigen::Vector3d& t
          static_cast<int>(hi_v - lo_v)};
 }
 
+int Renderer::Impl::stageBoard(uint32_t i, const SceneTarget& target, const Eigen::Matrix3d& r,
+                               const Eigen::Vector3d& t) {
+  if (const char* problem = checkerboardProblem(target.board)) {
+    return fail(-EINVAL, "target %u: %s", target.id, problem);
+  }
+  const CheckerboardPattern& board = target.board;
+  // Board point (x, y, 0) -> normalised image point is [r1 r2 t]. Scaled to squares it feeds
+  // the corner sprites; its inverse feeds the per-pixel rays, and the inverse's third row
+  // yields 1/z of the hit.
+  Eigen::Matrix3d h;
+  h.col(0) = r.col(0) * board.squareSizeM;
+  h.col(1) = r.col(1) * board.squareSizeM;
+  h.col(2) = t;
+  const double det = h.determinant();
+  const bool degenerate = !(std::abs(det) > 1e-15 * board.squareSizeM * board.squareSizeM);
+  const Eigen::Matrix3d inverse =
+      degenerate ? Eigen::Matrix3d::Zero().eval() : Eigen::Matrix3d(h.inverse());
+  for (int col = 0; col < 3; ++col) {
+    for (int row = 0; row < 3; ++row) {
+      hinv[i * 9 + col * 3 + row] = static_cast<float>(inverse(row, col));
+      forward[i * 9 + col * 3 + row] = static_cast<float>(h(row, col));
+    }
+  }
+  const double m = board.marginM / board.squareSizeM;
+  squares[i * 4 + 0] = -1.0f;
+  squares[i * 4 + 1] = -1.0f;
+  squares[i * 4 + 2] = static_cast<float>(board.squaresX - 1);
+  squares[i * 4 + 3] = static_cast<float>(board.squaresY - 1);
+  outline[i * 4 + 0] = static_cast<float>(-1.0 - m);
+  outline[i * 4 + 1] = static_cast<float>(-1.0 - m);
+  outline[i * 4 + 2] = static_cast<float>(board.squaresX - 1 + m);
+  outline[i * 4 + 3] = static_cast<float>(board.squaresY - 1 + m);
+  std::fill_n(&tag[i * 4], 4, 0.0f);
+  std::fill_n(&cells[i * 4], 4, 0u);
+  refineGrid[i] = {board.squaresX, board.squaresY};
+  refineOrigin[i] = -1.0f;
+  if (degenerate) {
+    // The camera centre lies in the board plane: the board is an invisible line.
+    scissor[i] = {0, 0, 0, 0};
+  } else {
+    const double s = board.squareSizeM;
+    imageBox(r, t, -s - board.marginM, -s - board.marginM, (board.squaresX - 1) * s + board.marginM,
+             (board.squaresY - 1) * s + board.marginM, scissor[i]);
+  }
+  return degenerate ? 1 : 0;
+}
+
+int Renderer::Impl::stageTag(uint32_t i, const SceneTarget& target, const Eigen::Matrix3d& r,
+                             const Eigen::Vector3d& t) {
+  if (const char* problem = aprilTagProblem(target.tag)) {
+    return fail(-EINVAL, "target %u: %s", target.id, problem);
+  }
+  const AprilTagPattern& p = target.tag;
+  TagCells c;
+  if (p.tagId >= 0) {
+    if (codebook->cells(p.family, p.tagId, &c) != 0) {
+      return fail(-EINVAL, "target %u: no tag %d in %s", target.id, p.tagId,
+                  tagFamilyName(p.family));
+    }
+  } else {
+    c.geometry = *tagFamilyGeometry(p.family);  // blank paper: no black cell
+  }
+  const int across = c.geometry.totalCells;
+  const double cellM = p.sizeM / c.geometry.borderCells;
+  const double half = 0.5 * across;
+  // Cell coordinates u = x / cellM + across / 2 (the grid's first corner at 0): tag point
+  // (x, y, 0) = ((u - half) cellM, (v - half) cellM, 0) -> camera is this homography.
+  Eigen::Matrix3d h;
+  h.col(0) = r.col(0) * cellM;
+  h.col(1) = r.col(1) * cellM;
+  h.col(2) = t - (r.col(0) + r.col(1)) * (half * cellM);
+  const double det = h.determinant();
+  const bool degenerate = !(std::abs(det) > 1e-15 * cellM * cellM);
+  const Eigen::Matrix3d inverse =
+      degenerate ? Eigen::Matrix3d::Zero().eval() : Eigen::Matrix3d(h.inverse());
+  for (int col = 0; col < 3; ++col) {
+    for (int row = 0; row < 3; ++row) {
+      hinv[i * 9 + col * 3 + row] = static_cast<float>(inverse(row, col));
+      forward[i * 9 + col * 3 + row] = static_cast<float>(h(row, col));
+    }
+  }
+  const double paper = 0.5 * p.paperM / cellM;
+  std::fill_n(&squares[i * 4], 4, 0.0f);
+  outline[i * 4 + 0] = static_cast<float>(half - paper);
+  outline[i * 4 + 1] = static_cast<float>(half - paper);
+  outline[i * 4 + 2] = static_cast<float>(half + paper);
+  outline[i * 4 + 3] = static_cast<float>(half + paper);
+  tag[i * 4 + 0] = static_cast<float>(across);
+  tag[i * 4 + 1] = static_cast<float>(c.blackCount()) / static_cast<float>(across * across);
+  tag[i * 4 + 2] = 0.0f;
+  tag[i * 4 + 3] = 0.0f;
+  for (int w = 0; w < 4; ++w) {
+    const uint64_t word = c.black[static_cast<std::size_t>(w / 2)];
+    cells[i * 4 + w] = static_cast<uint32_t>(w % 2 == 0 ? word : word >> 32);
+  }
+  // A blank sheet has no cell corners, only the paper's four.
+  refineGrid[i] = p.tagId >= 0 ? std::array<int, 2>{across, across} : std::array<int, 2>{-1, -1};
+  refineOrigin[i] = 0.0f;
+  if (degenerate) {
+    scissor[i] = {0, 0, 0, 0};
+  } else {
+    const double e = 0.5 * p.paperM;
+    imageBox(r, t, -e, -e, e, e, scissor[i]);
+  }
+  return degenerate ? 1 : 0;
+}
+
 int Renderer::Impl::stageScene(const Scene& scene) {
-  if (scene.count > kMaxTargets) {
+  if (scene.count > kMaxSceneTargets) {
     return fail(-EINVAL, "scene has %u targets, at most %zu are supported", scene.count,
-                kMaxTargets);
+                kMaxSceneTargets);
   }
   const int samples = scene.settings.supersamples;
   if (samples < 1 || samples > kMaxSupersamples) {
@@ -874,61 +1085,66 @@ int Renderer::Impl::stageScene(const Scene& scene) {
     return fail(-EINVAL, "light direction must be a finite non-zero vector");
   }
   const Eigen::Vector3d light = lightRaw / lightNorm;
+  anyTag = false;
+  uint32_t groupStart = 0;
   for (uint32_t i = 0; i < scene.count; ++i) {
     const SceneTarget& target = scene.targets[i];
-    if (target.kind != PatternKind::kCheckerboard) {
-      return fail(-EINVAL, "target %u: unsupported pattern kind %d", target.id,
-                  static_cast<int>(target.kind));
-    }
-    if (const char* problem = checkerboardProblem(target.board)) {
-      return fail(-EINVAL, "target %u: %s", target.id, problem);
-    }
-    const CheckerboardPattern& board = target.board;
     const Eigen::Matrix3d r = target.pose.orientation.normalized().toRotationMatrix();
     const Eigen::Vector3d& t = target.pose.positionM;
     if (!t.allFinite() || !r.allFinite()) {
       return fail(-EINVAL, "target %u: pose is not finite", target.id);
     }
-    // Board point (x, y, 0) -> normalised image point is [r1 r2 t]. Scaled to squares it feeds
-    // the corner sprites; its inverse feeds the per-pixel rays, and the inverse's third row
-    // yields 1/z of the hit.
-    Eigen::Matrix3d h;
-    h.col(0) = r.col(0) * board.squareSizeM;
-    h.col(1) = r.col(1) * board.squareSizeM;
-    h.col(2) = t;
-    float* inv = &hinv[i * 9];
-    float* fwd = &forward[i * 9];
-    const double det = h.determinant();
-    const bool degenerate = !(std::abs(det) > 1e-15 * board.squareSizeM * board.squareSizeM);
-    const Eigen::Matrix3d inverse =
-        degenerate ? Eigen::Matrix3d::Zero().eval() : Eigen::Matrix3d(h.inverse());
-    for (int col = 0; col < 3; ++col) {
-      for (int row = 0; row < 3; ++row) {
-        inv[col * 3 + row] = static_cast<float>(inverse(row, col));
-        fwd[col * 3 + row] = static_cast<float>(h(row, col));
-      }
+    int staged = 0;
+    if (target.kind == PatternKind::kCheckerboard) {
+      staged = stageBoard(i, target, r, t);
+    } else if (target.kind == PatternKind::kAprilTag) {
+      staged = stageTag(i, target, r, t);
+      anyTag = true;
+    } else {
+      return fail(-EINVAL, "target %u: unsupported pattern kind %d", target.id,
+                  static_cast<int>(target.kind));
     }
-    const double m = board.marginM / board.squareSizeM;
-    squares[i * 4 + 0] = -1.0f;
-    squares[i * 4 + 1] = -1.0f;
-    squares[i * 4 + 2] = static_cast<float>(board.squaresX - 1);
-    squares[i * 4 + 3] = static_cast<float>(board.squaresY - 1);
-    outline[i * 4 + 0] = static_cast<float>(-1.0 - m);
-    outline[i * 4 + 1] = static_cast<float>(-1.0 - m);
-    outline[i * 4 + 2] = static_cast<float>(board.squaresX - 1 + m);
-    outline[i * 4 + 3] = static_cast<float>(board.squaresY - 1 + m);
-    // The printed face looks along -z of the board: visible when the camera is on that side.
+    if (staged < 0) return staged;
+    const bool degenerate = staged == 1;
+    // A solid's faces are one group: they sit together, and the first one's index names it.
+    const bool continues = i > 0 && target.solid != 0 && scene.targets[i - 1].solid == target.solid;
+    if (!continues) {
+      for (uint32_t j = 0; target.solid != 0 && j + 1 < i; ++j) {
+        if (scene.targets[j].solid == target.solid) {
+          return fail(-EINVAL, "target %u: the faces of solid %u are not next to each other",
+                      target.id, target.solid);
+        }
+      }
+      groupStart = i;
+    }
+    // The printed face looks along -z of the target: visible when the camera is on that side.
     const Eigen::Vector3d normalInto = r.col(2);
     const bool front = normalInto.dot(t) > 0;
     const double cosine = front ? normalInto.dot(light) : -normalInto.dot(light);
-    shade[i * 2 + 0] =
+    const bool hidden = !front && target.solid != 0;
+    shade[i * 4 + 0] =
         static_cast<float>(scene.light.ambient + scene.light.diffuse * std::max(0.0, cosine));
-    shade[i * 2 + 1] = front ? 1.0f : 0.0f;
-    if (degenerate) {
-      // The camera centre lies in the board plane: the board is an invisible line.
+    shade[i * 4 + 1] = hidden ? -1.0f : front ? 1.0f : 0.0f;
+    shade[i * 4 + 2] = static_cast<float>(groupStart);
+    shade[i * 4 + 3] = 0.0f;
+    if (hidden) scissor[i] = {0, 0, 0, 0};
+    if (continues) {
+      // Every box evaluates every target, so one box around all of a solid's visible faces
+      // draws the solid once.
+      std::array<int, 4>& g = scissor[groupStart];
+      const std::array<int, 4> f = scissor[i];
+      if (f[2] > 0 && f[3] > 0) {
+        if (g[2] <= 0 || g[3] <= 0) {
+          g = f;
+        } else {
+          const int x0 = std::min(g[0], f[0]);
+          const int y0 = std::min(g[1], f[1]);
+          const int x1 = std::max(g[0] + g[2], f[0] + f[2]);
+          const int y1 = std::max(g[1] + g[3], f[1] + f[3]);
+          g = {x0, y0, x1 - x0, y1 - y0};
+        }
+      }
       scissor[i] = {0, 0, 0, 0};
-    } else {
-      imageBox(r, t, board, scissor[i]);
     }
     refineTarget[i] = front && !degenerate && samples > 1;
   }
@@ -943,7 +1159,9 @@ void Renderer::Impl::upload(const Program& p, const Scene& s, bool grayOut) cons
   glUniformMatrix3fv(p.hinv, n, GL_FALSE, hinv.data());
   glUniform4fv(p.squares, n, squares.data());
   glUniform4fv(p.outline, n, outline.data());
-  glUniform2fv(p.shade, n, shade.data());
+  glUniform4fv(p.shade, n, shade.data());
+  glUniform4fv(p.tag, n, tag.data());
+  glUniform4uiv(p.cells, n, cells.data());
   glUniform2f(p.focal, static_cast<float>(camera.fx), static_cast<float>(camera.fy));
   glUniform2f(p.centre, static_cast<float>(camera.cx), static_cast<float>(camera.cy));
   glUniform3f(p.albedo, static_cast<float>(s.material.blackAlbedo),
@@ -1016,7 +1234,9 @@ int Renderer::render(const Scene& scene, PixelFormat format, uint8_t* out, int s
   // Pass 2: the analytic scene over each target's box. Every box evaluates all targets, so
   // overlapping boxes write identical pixels and occlusion needs no ordering.
   if (scene.count > 0) {
-    s.upload(s.sceneProgram, scene, gray);
+    const Program& sceneProgram = s.anyTag ? s.sceneTagProgram : s.sceneProgram;
+    const Program& refineProgram = s.anyTag ? s.refineTagProgram : s.refineProgram;
+    s.upload(sceneProgram, scene, gray);
     glEnable(GL_SCISSOR_TEST);
     for (uint32_t i = 0; i < scene.count; ++i) {
       const std::array<int, 4>& box = s.scissor[i];
@@ -1026,14 +1246,15 @@ int Renderer::render(const Scene& scene, PixelFormat format, uint8_t* out, int s
     }
     glDisable(GL_SCISSOR_TEST);
     // Pass 3: supersample the few pixels around corners, overwriting pass 2 there.
-    s.upload(s.refineProgram, scene, gray);
+    s.upload(refineProgram, scene, gray);
     for (uint32_t i = 0; i < scene.count; ++i) {
       if (!s.refineTarget[i]) continue;
-      const CheckerboardPattern& board = scene.targets[i].board;
-      glUniformMatrix3fv(s.refineProgram.pointH, 1, GL_FALSE, &s.forward[i * 9]);
-      glUniform2i(s.refineProgram.pointGrid, board.squaresX, board.squaresY);
-      glUniform4fv(s.refineProgram.pointOutline, 1, &s.outline[i * 4]);
-      glDrawArrays(GL_POINTS, 0, (board.squaresX + 1) * (board.squaresY + 1) + 4);
+      const std::array<int, 2>& grid = s.refineGrid[i];
+      glUniformMatrix3fv(refineProgram.pointH, 1, GL_FALSE, &s.forward[i * 9]);
+      glUniform2i(refineProgram.pointGrid, grid[0], grid[1]);
+      glUniform1f(refineProgram.pointOrigin, s.refineOrigin[i]);
+      glUniform4fv(refineProgram.pointOutline, 1, &s.outline[i * 4]);
+      glDrawArrays(GL_POINTS, 0, (grid[0] + 1) * (grid[1] + 1) + 4);
     }
   }
 
@@ -1065,6 +1286,23 @@ int Renderer::render(const Scene& scene, PixelFormat format, uint8_t* out, int s
 const char* Renderer::lastError() const { return impl_->lastError.data(); }
 const CameraModel& Renderer::camera() const { return impl_->camera; }
 const char* Renderer::glRendererName() const { return impl_->rendererName.data(); }
+
+const char* aprilTagProblem(const AprilTagPattern& tag) {
+  const TagFamilyGeometry* g = tagFamilyGeometry(tag.family);
+  if (g == nullptr) return "unknown tag family";
+  if (tag.tagId < -1 || tag.tagId >= tagFamilyIdCount(tag.family)) {
+    return "tagId is not an id of its family (nor -1 for blank paper)";
+  }
+  if (!std::isfinite(tag.sizeM) || tag.sizeM <= 0) return "tag sizeM must be a finite number > 0";
+  if (!std::isfinite(tag.paperM)) return "tag paperM must be finite";
+  if (tag.tagId == -1) return nullptr;  // blank paper has no ink
+  // A little slack so that paper exactly the size of the ink passes despite rounding.
+  const double ink = tag.sizeM * g->inkCells() / g->borderCells;
+  if (tag.paperM < ink * (1 - 1e-9)) {
+    return "tag paperM must cover the tag's ink (sizeM, or 9/5 sizeM for tagStandard41h12)";
+  }
+  return nullptr;
+}
 
 const char* checkerboardProblem(const CheckerboardPattern& board) {
   if (board.squaresX < 2 || board.squaresX > 1000) return "squaresX must be 2..1000";

@@ -10,13 +10,14 @@
 #include "capture/frame.h"
 #include "common/camera_model.h"
 #include "common/pose.h"
+#include "common/tag_layout.h"
 
 namespace edgetrack {
 
-/// What is printed on a target. Only checkerboards exist so far; an AprilTag kind will add its own
-/// pattern struct next to SceneTarget::board, so callers that set `board` keep compiling.
+/// What is printed on a target: each kind has its own pattern struct in SceneTarget.
 enum class PatternKind : uint8_t {
-  kCheckerboard = 1,
+  kCheckerboard = 1,  ///< SceneTarget::board
+  kAprilTag = 2,      ///< SceneTarget::tag
 };
 
 /// A printed checkerboard in the board frame the tracker uses:
@@ -41,12 +42,49 @@ const char* checkerboardProblem(const CheckerboardPattern& board);
 /// point for a trajectory to move and rotate the board about.
 Eigen::Vector3d checkerboardCentreM(const CheckerboardPattern& board);
 
+/// An AprilTag printed on a white square of paper, drawn from libapriltag's own bit layout of
+/// the family (see TagCodebook), in the tag frame of common/tag_layout.h: origin at the centre of
+/// the border square, x along the bit columns, y along the bit rows, z = x cross y into the
+/// printed face (the z = 0 plane seen from -z); the border square's corners are at
+/// (+-sizeM/2, +-sizeM/2, 0). The paper is the square |x|, |y| <= paperM/2.
+///
+/// libapriltag reports a detection's corners p[0..3] at these tag-frame corners (checked on
+/// rendered images by tests/sim_source/renderer_test.cpp, every family):
+///   p[0] = (-s/2, +s/2)   p[1] = (+s/2, +s/2)   p[2] = (+s/2, -s/2)   p[3] = (-s/2, -s/2)
+/// (s = sizeM), i.e. for a tag printed upright (x right, y down): bottom-left, bottom-right,
+/// top-right, top-left; counter-clockwise as seen in an image with rows going down. Its pixel
+/// centres are at (0.5, 0.5): subtract 0.5 from each coordinate to compare with OpenCV.
+struct AprilTagPattern {
+  TagFamily family = TagFamily::kTag36h11;
+  int tagId = 0;        ///< 0 .. tagFamilyIdCount(family)-1; -1: the paper alone (a blank face)
+  double sizeM = 0.05;  ///< edge of the border square (libapriltag's tag size), metres
+  /// Edge of the white paper square centred on the tag, metres; it must cover all of the ink
+  /// (sizeM for most families, 9/5 sizeM for tagStandard41h12, whose data ring lies outside its
+  /// border square). Detection needs a white quiet zone: give it a cell or more beyond that.
+  double paperM = 0.07;
+};
+
+/// nullptr if the tag can be rendered, else a static message naming the bad field.
+/// Allocation-free, so render() can check every frame.
+const char* aprilTagProblem(const AprilTagPattern& tag);
+
 struct SceneTarget {
   uint16_t id = 0;
   PatternKind kind = PatternKind::kCheckerboard;
-  CheckerboardPattern board;
+  CheckerboardPattern board;  ///< kind == kCheckerboard
+  AprilTagPattern tag;        ///< kind == kAprilTag
+  /// 0: a free-standing sheet; seen from behind it shows Material::backAlbedo. Otherwise the
+  /// target is one face of a convex solid, and every face of that solid carries the same value
+  /// and sits next to the others in Scene::targets: a face seen from behind is hidden (the
+  /// solid's body is behind it), and the coverages of the solid's faces add up, so a pixel on an
+  /// edge between two faces shows both and none of what is behind. appendTaggedObject() sets it.
+  uint32_t solid = 0;
   Pose pose;  ///< target frame -> camera frame
 };
+
+/// Most planar targets one Scene draws (a tagged cube takes six). The tracker's and a frame's
+/// ground truth's capacity is kMaxTargets, which bounds the targets a SimSource may have.
+inline constexpr std::size_t kMaxSceneTargets = 32;
 
 enum class BackgroundKind : uint8_t {
   kFlat,         ///< every background pixel is `top`
@@ -100,7 +138,7 @@ struct RenderSettings {
 
 /// Everything one frame shows. Plain fixed-size data: building one never allocates.
 struct Scene {
-  std::array<SceneTarget, kMaxTargets> targets{};
+  std::array<SceneTarget, kMaxSceneTargets> targets{};
   uint32_t count = 0;  ///< targets[0..count) are drawn
   Background background;
   Light light;
@@ -116,7 +154,14 @@ struct Scene {
 /// over the pixel's footprint, not by rasterising geometry: a straight edge at sub-pixel position
 /// e gives exactly the covered area fraction in its pixels. Pixel centres sit at integer (u, v) as
 /// in OpenCV; the pixel (u, v) covers [u-0.5, u+0.5] x [v-0.5, v+0.5]; row 0 is image row 0.
-/// Nearer targets occlude farther ones; a target seen from behind shows Material::backAlbedo.
+/// Nearer targets occlude farther ones; a target seen from behind shows Material::backAlbedo
+/// (a face of a solid seen from behind is hidden instead).
+///
+/// An AprilTag's cells are axis-aligned squares in its tag frame, so a pixel gets the same
+/// analytic filter over the cells its footprint reaches (up to one cell either side; wider
+/// footprints, where no detector could read the tag, fade to the tag's mean grey), and the
+/// pixels near each cell corner are supersampled like the board's. A scene holding any tag uses
+/// a shader variant with the tag code; a scene of boards alone does not pay for it.
 ///
 /// Lens distortion (OpenCV's k1 k2 p1 p2 k3) is rendered per pixel: each pixel's position is
 /// undistorted (Newton's method on the forward model, in the shader) into the ray it sees, and its

@@ -34,18 +34,42 @@ std::string validate(const SimSource::Config& config) {
     return fmt::format("at most {} targets are supported, got {}", kMaxTargets,
                        config.targets.size());
   }
+  std::size_t planar = 0;
   for (std::size_t i = 0; i < config.targets.size(); ++i) {
     const SimSource::Target& t = config.targets[i];
     if (t.trajectory == nullptr) return fmt::format("target {} has no trajectory", t.id);
-    if (t.kind != PatternKind::kCheckerboard) {
-      return fmt::format("target {}: unsupported pattern kind {}", t.id, static_cast<int>(t.kind));
-    }
-    if (const char* problem = checkerboardProblem(t.board)) {
-      return fmt::format("target {}: {}", t.id, problem);
+    switch (t.kind) {
+      case SimSource::TargetKind::kCheckerboard:
+        if (const char* problem = checkerboardProblem(t.board)) {
+          return fmt::format("target {}: {}", t.id, problem);
+        }
+        ++planar;
+        break;
+      case SimSource::TargetKind::kAprilTag:
+        if (const char* problem = aprilTagProblem(t.tag)) {
+          return fmt::format("target {}: {}", t.id, problem);
+        }
+        if (t.tag.tagId < 0) return fmt::format("target {}: a tag needs a tagId >= 0", t.id);
+        ++planar;
+        break;
+      case SimSource::TargetKind::kTaggedObject:
+        if (std::string problem = taggedObjectProblem(t.layout); !problem.empty()) {
+          return fmt::format("target {}: layout \"{}\": {}", t.id, t.layout.name, problem);
+        }
+        planar += taggedObjectTargetCount(t.layout);
+        break;
+      default:
+        return fmt::format("target {}: unknown target kind {}", t.id, static_cast<int>(t.kind));
     }
     for (std::size_t j = 0; j < i; ++j) {
       if (config.targets[j].id == t.id) return fmt::format("target id {} is used twice", t.id);
     }
+  }
+  if (planar > kMaxSceneTargets) {
+    return fmt::format(
+        "the targets need {} planar targets (tags, faces, boards); a scene draws "
+        "at most {}",
+        planar, kMaxSceneTargets);
   }
   if (!std::isfinite(config.fps) || config.fps <= 0 || config.fps > 10000) {
     return fmt::format("fps must be in (0, 10000], got {}", config.fps);
@@ -73,12 +97,6 @@ std::unique_ptr<SimSource> SimSource::create(Config config, std::string* error) 
 }
 
 SimSource::SimSource(Config config) : config_(std::move(config)) {
-  scene_.count = static_cast<uint32_t>(config_.targets.size());
-  for (uint32_t i = 0; i < scene_.count; ++i) {
-    scene_.targets[i].id = config_.targets[i].id;
-    scene_.targets[i].kind = config_.targets[i].kind;
-    scene_.targets[i].board = config_.targets[i].board;
-  }
   scene_.background = config_.background;
   scene_.light = config_.light;
   scene_.material = config_.material;
@@ -175,18 +193,39 @@ int SimSource::dequeue(FrameView& frame, int timeoutMs) {
   if (slot == nullptr) return -EBUSY;  // unreachable: the ring has one more slot than callers hold
 
   const double tSeconds = static_cast<double>(sequence_) / config_.fps;
-  slot->truth.count = scene_.count;
-  for (uint32_t i = 0; i < scene_.count; ++i) {
-    const Pose pose = config_.targets[i].trajectory->at(tSeconds);
-    scene_.targets[i].pose = pose;
-    slot->truth.targets[i].targetId = scene_.targets[i].id;
+  const auto count = static_cast<uint32_t>(config_.targets.size());
+  slot->truth.count = count;
+  scene_.count = 0;
+  int rc = 0;
+  for (uint32_t i = 0; i < count && rc == 0; ++i) {
+    const Target& t = config_.targets[i];
+    const Pose pose = t.trajectory->at(tSeconds);
+    slot->truth.targets[i].targetId = t.id;
     slot->truth.targets[i].pose = pose;
+    if (t.kind == TargetKind::kTaggedObject) {
+      rc = appendTaggedObject(scene_, t.id, t.layout, pose);
+      continue;
+    }
+    // create() checked that every target fits the scene.
+    SceneTarget& s = scene_.targets[scene_.count++];
+    s = SceneTarget{};
+    s.id = t.id;
+    s.pose = pose;
+    if (t.kind == TargetKind::kAprilTag) {
+      s.kind = PatternKind::kAprilTag;
+      s.tag = t.tag;
+    } else {
+      s.kind = PatternKind::kCheckerboard;
+      s.board = t.board;
+    }
   }
-  const int rc = renderer_->render(scene_, config_.format, slot->pixels.data(), strideBytes_);
+  const bool placed = rc == 0;
+  if (placed) rc = renderer_->render(scene_, config_.format, slot->pixels.data(), strideBytes_);
   if (rc != 0) {
     ++counters_.errored;
     std::snprintf(lastError_.data(), lastError_.size(), "sim source: frame %llu: %s",
-                  static_cast<unsigned long long>(sequence_), renderer_->lastError());
+                  static_cast<unsigned long long>(sequence_),
+                  placed ? renderer_->lastError() : "a tagged object does not fit the scene");
     ++sequence_;
     return -EIO;
   }

@@ -11,29 +11,52 @@
 #include "capture/frame_source.h"
 #include "common/camera_model.h"
 #include "sim_source/renderer.h"
+#include "sim_source/tagged_object.h"
 #include "sim_source/trajectory.h"
 
 namespace edgetrack {
 
 /// A FrameSource that renders its frames (see Renderer) and attaches each target's true pose.
-/// Frame n shows every target at its trajectory's pose at t = n / fps seconds.
+/// Frame n shows every target at its trajectory's pose at t = n / fps seconds. Targets are
+/// checkerboards, single AprilTags and tagged objects (sets of tags, e.g. a cube), in any mix.
 ///
 /// Threading: start() creates an EGL context and dequeue() renders with it; call start(),
 /// dequeue(), requeue(), stop() and the destructor from one thread (the frame loop).
 class SimSource final : public FrameSource {
  public:
+  /// What a target is: which field of Target describes it, and which frame its trajectory
+  /// moves and its ground truth reports.
+  enum class TargetKind : uint8_t {
+    kCheckerboard = 1,  ///< `board`; the board frame (sim_source/renderer.h)
+    kAprilTag = 2,      ///< `tag`; the tag frame (common/tag_layout.h), origin at its centre
+    kTaggedObject = 3,  ///< `layout`; the layout's object frame (a cube's centre)
+  };
+
+  /// One tracked thing in the scene. Examples:
+  ///   board:  t.kind = kCheckerboard; t.board = {...};
+  ///   tag:    t.kind = kAprilTag; t.tag = {TagFamily::kTag36h11, /*tagId*/ 3, /*sizeM*/ 0.05,
+  ///           /*paperM*/ 0.07};
+  ///   object: t.kind = kTaggedObject; t.layout = cubeLayout("cube", TagFamily::kTag36h11, 0.05,
+  ///           0.04, 0);
+  /// Each needs a trajectory; FrameView::truth then holds, under `id`, the pose of that frame.
   struct Target {
     uint16_t id = 0;
-    PatternKind kind = PatternKind::kCheckerboard;
-    CheckerboardPattern board;
+    TargetKind kind = TargetKind::kCheckerboard;
+    CheckerboardPattern board;  ///< kCheckerboard
+    AprilTagPattern tag;        ///< kAprilTag (tagId >= 0)
+    /// kTaggedObject: free-standing tags or a tagged cube (taggedObjectProblem() must accept
+    /// it); drawn by appendTaggedObject().
+    TagLayout layout;
     std::shared_ptr<const Trajectory> trajectory;  ///< required; may be shared between targets
   };
 
   struct Config {
     /// The prototype's camera: 1920x1080, 60 degrees vertical FOV, centred, no distortion.
     CameraModel camera = CameraModel::fromVerticalFov(1920, 1080, 60.0);
-    std::vector<Target> targets;  ///< at most kMaxTargets, distinct ids
-    double fps = 30;              ///< frames per second of simulated time
+    /// At most kMaxTargets, distinct ids, together at most kMaxSceneTargets planar targets (a
+    /// board or a tag is one, a tagged object one per tag, a cube six).
+    std::vector<Target> targets;
+    double fps = 30;  ///< frames per second of simulated time
     /// true: pace dequeue() to fps on CLOCK_MONOTONIC like a real camera; a frame whose slot has
     /// passed while the caller was busy is skipped and counted as dropped (a sequence gap).
     /// false: render each frame as soon as it is asked for, never dropping.

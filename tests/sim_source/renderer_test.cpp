@@ -8,8 +8,18 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <limits>
 #include <numbers>
 #include <vector>
+
+#include <Eigen/Eigenvalues>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "sim_source/tag_pattern.h"
+#include "sim_source/tagged_object.h"
+#include "tests/sim_source/tag_detect.h"
 
 namespace edgetrack {
 namespace {
@@ -219,7 +229,7 @@ TEST_F(RendererTest, RejectsBadArguments) {
   EXPECT_EQ(dut_->render(scene, PixelFormat::kGray8, out.data(), camera_.width - 1), -EINVAL);
   EXPECT_NE(std::string(dut_->lastError()).find("stride"), std::string::npos);
   EXPECT_EQ(dut_->render(scene, PixelFormat::kYuyv, out.data(), camera_.width * 2), -EINVAL);
-  scene.count = kMaxTargets + 1;
+  scene.count = kMaxSceneTargets + 1;
   EXPECT_EQ(dut_->render(scene, PixelFormat::kGray8, out.data(), camera_.width), -EINVAL);
   scene = oneBoard(poseAt(0, 0, 0.3));
   scene.targets[0].board.squaresX = 1;
@@ -464,6 +474,357 @@ TEST_F(RendererTest, RendersAFullHdGrayFrameOfTheDefaultScene) {
       kFrames;
   RecordProperty("render_ms", std::to_string(ms));
   std::printf("1920x1080 GRAY8, default board at 0.3 m: %.1f ms per frame\n", ms);
+}
+
+// ---- AprilTags -------------------------------------------------------------------------------
+
+// OpenCV's own projection of tag-frame points, the reference the tests compare corners with.
+std::vector<Eigen::Vector2d> cvProject(const CameraModel& c, const Pose& pose,
+                                       const std::vector<Eigen::Vector3d>& points) {
+  std::vector<cv::Point3d> object;
+  for (const Eigen::Vector3d& p : points) object.emplace_back(p.x(), p.y(), p.z());
+  double rvec[3];
+  double tvec[3];
+  pose.toRvecTvec(rvec, tvec);
+  const cv::Matx33d k(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+  const std::vector<double> dist(c.distortion.begin(), c.distortion.end());
+  std::vector<cv::Point2d> image;
+  cv::projectPoints(object, cv::Vec3d(rvec), cv::Vec3d(tvec), k, dist, image);
+  std::vector<Eigen::Vector2d> out;
+  for (const cv::Point2d& p : image) out.emplace_back(p.x, p.y);
+  return out;
+}
+
+Scene oneTag(const Pose& pose, TagFamily family, int tagId, double sizeM, double paperM) {
+  Scene scene;
+  scene.count = 1;
+  scene.targets[0].id = 9;
+  scene.targets[0].kind = PatternKind::kAprilTag;
+  scene.targets[0].tag = {family, tagId, sizeM, paperM};
+  scene.targets[0].pose = pose;
+  return scene;
+}
+
+// Worst distance between libapriltag's corners p[k] and the projected tag-frame corner that
+// renderer.h says p[k] is; +inf if the tag is not found exactly once with that id.
+double worstDetectedCornerError(const Image& image, const CameraModel& camera, const Pose& pose,
+                                TagFamily family, int tagId, double sizeM) {
+  const std::vector<testing::Detection> found =
+      testing::detectTags(image.pixels.data(), image.width, image.height, image.stride, family);
+  int matches = 0;
+  double worst = std::numeric_limits<double>::infinity();
+  for (const testing::Detection& d : found) {
+    if (d.id != tagId) continue;
+    ++matches;
+    EXPECT_EQ(d.hamming, 0);
+    std::vector<Eigen::Vector3d> corners;
+    for (int k = 0; k < 4; ++k) corners.push_back(testing::tagCornerOfDetectionIndex(k, sizeM));
+    const std::vector<Eigen::Vector2d> truth = cvProject(camera, pose, corners);
+    worst = 0;
+    for (int k = 0; k < 4; ++k) worst = std::max(worst, (d.corners[k] - truth[k]).norm());
+    if (std::getenv("TAG_DEBUG") != nullptr) {
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector2d e = d.corners[k] - truth[k];
+        std::printf("  p[%d] error (%+.3f, %+.3f)\n", k, e.x(), e.y());
+      }
+    }
+  }
+  EXPECT_EQ(found.size(), 1u) << tagFamilyName(family);
+  EXPECT_EQ(matches, 1) << tagFamilyName(family) << " id " << tagId;
+  return worst;
+}
+
+struct TagCase {
+  TagFamily family;
+  int tagId;
+};
+
+constexpr TagCase kTagCases[] = {{TagFamily::kTag36h11, 17},
+                                 {TagFamily::kTagStandard41h12, 1234},
+                                 {TagFamily::kTag25h9, 30},
+                                 {TagFamily::kTag16h5, 11}};
+
+TEST_F(RendererTest, EveryFamilyIsDetectedWithItsIdAndCornersWhereProjected) {
+  const double size = 0.05;
+  for (const TagCase& c : kTagCases) {
+    // Paper with two cells of white beyond the ink on every side.
+    const TagFamilyGeometry& g = *tagFamilyGeometry(c.family);
+    const double paper = size * (g.inkCells() + 4.0) / g.borderCells;
+    const Pose pose = poseAt(0.03, -0.02, 0.4, {.rollRad = 0.3, .pitchRad = 0.35, .yawRad = -0.25});
+    const Image image = render(oneTag(pose, c.family, c.tagId, size, paper));
+    const double worst = worstDetectedCornerError(image, camera_, pose, c.family, c.tagId, size);
+    std::printf("%s id %d at 0.4 m: worst libapriltag corner error %.4f px\n",
+                tagFamilyName(c.family), c.tagId, worst);
+    RecordProperty(std::string("worst_corner_px_") + tagFamilyName(c.family),
+                   std::to_string(worst));
+    // The renderer's corners are exact to ~0.005 px (TagBorderEdgesMeetAtTheProjectedCorners);
+    // libapriltag's own corners on a tag tilted ~20 degrees are off by up to ~0.16 px, the
+    // same for every family at one pose (its edge fit's bias), so this bound is the detector's.
+    EXPECT_LE(worst, 0.2) << tagFamilyName(c.family);
+  }
+}
+
+TEST_F(RendererTest, DetectionCornerIndicesFollowTheTagFrameNotTheImage) {
+  // Rolled by 0, 90, 180 and 270 degrees (and a bit more), p[k] stays on the same tag-frame
+  // corner: the mapping documented in renderer.h is the tag's, whatever its image orientation.
+  for (int quarter = 0; quarter < 4; ++quarter) {
+    const Pose pose = poseAt(0, 0, 0.35, {.rollRad = quarter * std::numbers::pi / 2 + 0.2});
+    const Image image = render(oneTag(pose, TagFamily::kTag36h11, 5, 0.05, 0.07));
+    EXPECT_LE(worstDetectedCornerError(image, camera_, pose, TagFamily::kTag36h11, 5, 0.05), 0.1)
+        << "roll " << quarter << " quarter turns";
+  }
+  // Upright and facing the camera, p[0] is bottom-left and the order is counter-clockwise on
+  // screen (rows going down): bottom-left, bottom-right, top-right, top-left.
+  const Pose upright = poseAt(0, 0, 0.35);
+  const Image image = render(oneTag(upright, TagFamily::kTag36h11, 5, 0.05, 0.07));
+  const auto found = testing::detectTags(image.pixels.data(), image.width, image.height,
+                                         image.stride, TagFamily::kTag36h11);
+  ASSERT_EQ(found.size(), 1u);
+  const auto& p = found[0].corners;
+  EXPECT_LT(p[0].x(), p[1].x());  // 0 left of 1
+  EXPECT_GT(p[0].y(), p[3].y());  // 0 below 3
+  EXPECT_GT(p[1].y(), p[2].y());  // 1 below 2
+  EXPECT_GT(p[2].x(), p[3].x());  // 2 right of 3
+}
+
+// The renderer's own exactness, without a detector: the border square's four outer edges,
+// measured row by row (or column by column) by their coverage sums and fitted with lines, meet
+// at the projected corners.
+TEST_F(RendererTest, TagBorderEdgesMeetAtTheProjectedCorners) {
+  const double size = 0.06;
+  const Pose pose = poseAt(0.01, 0.015, 0.3, {.rollRad = 0.15, .pitchRad = 0.3, .yawRad = 0.2});
+  const Image image = render(oneTag(pose, TagFamily::kTag36h11, 0, size, 0.09));
+  const double h = size / 2;
+  // Sides as (start, end) in the tag frame, each walked over its middle 60 %.
+  const std::array<std::array<Eigen::Vector3d, 2>, 4> sides{{
+      {Eigen::Vector3d(-h, -h, 0), Eigen::Vector3d(-h, h, 0)},  // left
+      {Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(h, h, 0)},    // right
+      {Eigen::Vector3d(-h, -h, 0), Eigen::Vector3d(h, -h, 0)},  // top
+      {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0)},    // bottom
+  }};
+  std::array<Eigen::Vector3d, 4> lines;  // homogeneous image lines a u + b v + c = 0
+  double worstEdge = 0;
+  for (int s = 0; s < 4; ++s) {
+    const Eigen::Vector2d b = project(camera_, pose, sides[s][0] * 0.2 + sides[s][1] * 0.8);
+    const Eigen::Vector2d a0 = project(camera_, pose, sides[s][0] * 0.8 + sides[s][1] * 0.2);
+    const bool steep = std::abs(b.y() - a0.y()) > std::abs(b.x() - a0.x());
+    std::vector<Eigen::Vector2d> points;
+    const double lo = steep ? std::min(a0.y(), b.y()) : std::min(a0.x(), b.x());
+    const double hi = steep ? std::max(a0.y(), b.y()) : std::max(a0.x(), b.x());
+    for (int k = static_cast<int>(std::ceil(lo)); k <= static_cast<int>(std::floor(hi)); ++k) {
+      const double t = steep ? (k - a0.y()) / (b.y() - a0.y()) : (k - a0.x()) / (b.x() - a0.x());
+      const double truth = steep ? a0.x() + t * (b.x() - a0.x()) : a0.y() + t * (b.y() - a0.y());
+      const double measured = measureEdge(image, k, truth, !steep);
+      worstEdge = std::max(worstEdge, std::abs(measured - truth));
+      points.push_back(steep ? Eigen::Vector2d(measured, k) : Eigen::Vector2d(k, measured));
+    }
+    ASSERT_GE(points.size(), 20u);
+    // Total least squares line through the points.
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& p : points) mean += p;
+    mean /= static_cast<double>(points.size());
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (const auto& p : points) cov += (p - mean) * (p - mean).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+    const Eigen::Vector2d normal = eig.eigenvectors().col(0);
+    lines[s] = Eigen::Vector3d(normal.x(), normal.y(), -normal.dot(mean));
+  }
+  // Corners: left-top, right-top, right-bottom, left-bottom.
+  const std::array<std::array<int, 2>, 4> meet{{{0, 2}, {1, 2}, {1, 3}, {0, 3}}};
+  const std::array<Eigen::Vector3d, 4> truth{{{-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}}};
+  double worstCorner = 0;
+  for (int c = 0; c < 4; ++c) {
+    const Eigen::Vector3d x = lines[meet[c][0]].cross(lines[meet[c][1]]);
+    const Eigen::Vector2d corner(x.x() / x.z(), x.y() / x.z());
+    worstCorner = std::max(worstCorner, (corner - project(camera_, pose, truth[c])).norm());
+  }
+  std::printf("tag border: worst edge error %.4f px, worst corner error %.4f px\n", worstEdge,
+              worstCorner);
+  RecordProperty("worst_edge_px", std::to_string(worstEdge));
+  RecordProperty("worst_corner_px", std::to_string(worstCorner));
+  EXPECT_LE(worstEdge, 0.02);
+  EXPECT_LE(worstCorner, 0.02);
+}
+
+TEST_F(RendererTest, TagCellsAreDrawnWhereTheCodebookPutsThem) {
+  // Facing the camera, each cell's centre pixel is black or white as libapriltag lays it out.
+  std::string error;
+  const auto book = TagCodebook::create(&error);
+  ASSERT_NE(book, nullptr) << error;
+  TagCells cells;
+  ASSERT_EQ(book->cells(TagFamily::kTag36h11, 42, &cells), 0);
+  const double size = 0.08;
+  const Pose pose = poseAt(0, 0, 0.3);
+  const Image image = render(oneTag(pose, TagFamily::kTag36h11, 42, size, 0.12));
+  const double cell = size / 8;
+  int wrong = 0;
+  for (int row = 0; row < 10; ++row) {
+    for (int col = 0; col < 10; ++col) {
+      const Eigen::Vector3d centre((col + 0.5 - 5) * cell, (row + 0.5 - 5) * cell, 0);
+      const bool dark = image.atNearest(project(camera_, pose, centre)) < 128;
+      if (dark != cells.isBlack(col, row)) ++wrong;
+    }
+  }
+  EXPECT_EQ(wrong, 0);
+}
+
+TEST_F(RendererTest, BackOfATagIsDullGreyLikeABoards) {
+  const Pose pose = poseAt(0, 0, 0.3, {.yawRad = std::numbers::pi});
+  const Image image = render(oneTag(pose, TagFamily::kTag36h11, 0, 0.05, 0.07));
+  const Material m;
+  const Light l;
+  const double expected = 255.0 * m.backAlbedo * (l.ambient + l.diffuse);
+  EXPECT_NEAR(image.at(960, 540), expected, 1.5);
+  EXPECT_NEAR(image.at(960 + 20, 540 - 20), expected, 1.5);
+}
+
+TEST_F(RendererTest, RejectsBadTags) {
+  std::vector<uint8_t> out(static_cast<std::size_t>(camera_.width) * camera_.height);
+  const Pose pose = poseAt(0, 0, 0.3);
+  const auto expectRefused = [&](const Scene& scene, const char* word) {
+    EXPECT_EQ(dut_->render(scene, PixelFormat::kGray8, out.data(), camera_.width), -EINVAL);
+    EXPECT_NE(std::string(dut_->lastError()).find(word), std::string::npos) << dut_->lastError();
+  };
+  expectRefused(oneTag(pose, static_cast<TagFamily>(9), 0, 0.05, 0.07), "family");
+  expectRefused(oneTag(pose, TagFamily::kTag36h11, 587, 0.05, 0.07), "tagId");
+  expectRefused(oneTag(pose, TagFamily::kTag36h11, 0, 0.0, 0.07), "sizeM");
+  expectRefused(oneTag(pose, TagFamily::kTag36h11, 0, 0.05, 0.049), "paperM");
+  // tagStandard41h12's ink reaches 9/5 of its size.
+  expectRefused(oneTag(pose, TagFamily::kTagStandard41h12, 0, 0.05, 0.08), "paperM");
+  EXPECT_EQ(dut_->render(oneTag(pose, TagFamily::kTagStandard41h12, 0, 0.05, 0.09),
+                         PixelFormat::kGray8, out.data(), camera_.width),
+            0);
+  Scene scene = oneTag(pose, TagFamily::kTag36h11, 0, 0.05, 0.07);
+  scene.targets[1] = scene.targets[0];
+  scene.targets[2] = scene.targets[0];
+  scene.targets[0].solid = 4;
+  scene.targets[2].solid = 4;
+  scene.count = 3;
+  expectRefused(scene, "next to each other");
+}
+
+TEST_F(RendererTest, ACheckerboardAndTagsInOneFrameAreEachWhereProjected) {
+  Scene scene;
+  scene.count = 3;
+  SceneTarget& board = scene.targets[0];
+  board.id = 1;
+  board.board.squareSizeM = 0.01;
+  board.pose = poseAt(-0.07, -0.03, 0.4, {.rollRad = 0.1, .pitchRad = 0.2});
+  scene.targets[1] =
+      oneTag(poseAt(0.06, -0.04, 0.38, {.yawRad = 0.3}), TagFamily::kTag36h11, 3, 0.04, 0.06)
+          .targets[0];
+  scene.targets[2] =
+      oneTag(poseAt(0.07, 0.05, 0.42, {.pitchRad = -0.3}), TagFamily::kTag36h11, 4, 0.04, 0.06)
+          .targets[0];
+  const Image image = render(scene);
+  const auto found = testing::detectTags(image.pixels.data(), image.width, image.height,
+                                         image.stride, TagFamily::kTag36h11);
+  ASSERT_EQ(found.size(), 2u);
+  for (const testing::Detection& d : found) {
+    const SceneTarget& t = scene.targets[d.id == 3 ? 1 : 2];
+    ASSERT_EQ(t.tag.tagId, d.id);
+    std::vector<Eigen::Vector3d> corners;
+    for (int k = 0; k < 4; ++k) corners.push_back(testing::tagCornerOfDetectionIndex(k, 0.04));
+    const auto truth = cvProject(camera_, t.pose, corners);
+    for (int k = 0; k < 4; ++k) EXPECT_LE((d.corners[k] - truth[k]).norm(), 0.2) << d.id;
+  }
+  // The board beside them: OpenCV finds its 9 x 6 inner corners where they project.
+  const cv::Mat gray(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.pixels.data()),
+                     static_cast<std::size_t>(image.stride));
+  std::vector<cv::Point2f> corners;
+  ASSERT_TRUE(cv::findChessboardCorners(gray, cv::Size(9, 6), corners));
+  cv::cornerSubPix(gray, corners, cv::Size(5, 5), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+  std::vector<Eigen::Vector3d> inner;
+  for (int j = 0; j < 6; ++j) {
+    for (int i = 0; i < 9; ++i) inner.emplace_back(i * 0.01, j * 0.01, 0.0);
+  }
+  const auto truth = cvProject(camera_, board.pose, inner);
+  // OpenCV may list the grid from either end; compare with the nearer ordering.
+  double forward = 0;
+  double backward = 0;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    const Eigen::Vector2d c(corners[k].x, corners[k].y);
+    forward = std::max(forward, (c - truth[k]).norm());
+    backward = std::max(backward, (c - truth[truth.size() - 1 - k]).norm());
+  }
+  EXPECT_LE(std::min(forward, backward), 0.15);
+}
+
+TEST_F(DistortedRendererTest, ATagIsDetectedWhereTheDistortionModelPutsItsCorners) {
+  const double size = 0.05;
+  const Pose pose = poseAt(0.16, 0.07, 0.35, {.rollRad = 0.2, .pitchRad = 0.2, .yawRad = -0.3});
+  const std::vector<Eigen::Vector2d> distorted =
+      cvProject(camera_, pose, {testing::tagCornerOfDetectionIndex(0, size)});
+  ASSERT_GT(
+      (distorted[0] - project(camera_, pose, testing::tagCornerOfDetectionIndex(0, size))).norm(),
+      10.0)
+      << "the test must sit where distortion matters";
+  const Image image = render(oneTag(pose, TagFamily::kTag36h11, 8, size, 0.07));
+  // Exact: the border's left edge (x = -size/2), bent by the lens, crosses each row where the
+  // model puts it.
+  std::vector<Eigen::Vector2d> curve;
+  for (int k = 0; k <= 2000; ++k) {
+    const double y = size * (-0.3 + 0.6 * k / 2000.0);
+    curve.push_back(projectDistorted(camera_, pose, {-size / 2, y, 0}));
+  }
+  double worstEdge = 0;
+  int rows = 0;
+  for (std::size_t k = 1; k < curve.size(); ++k) {
+    const Eigen::Vector2d& a = curve[k - 1];
+    const Eigen::Vector2d& b = curve[k];
+    for (int v = static_cast<int>(std::ceil(std::min(a.y(), b.y())));
+         v < std::max(a.y(), b.y()) && a.y() != b.y(); ++v) {
+      const double truth = a.x() + (b.x() - a.x()) * (v - a.y()) / (b.y() - a.y());
+      worstEdge = std::max(worstEdge, std::abs(measureEdge(image, v, truth, false) - truth));
+      ++rows;
+    }
+  }
+  EXPECT_GE(rows, 20);
+  EXPECT_LE(worstEdge, 0.03);
+  // libapriltag fits straight lines to edges the lens bends, so its corners carry that error
+  // on top of its own.
+  const double worst =
+      worstDetectedCornerError(image, camera_, pose, TagFamily::kTag36h11, 8, size);
+  std::printf("distorted tag: worst edge error %.4f px, worst libapriltag corner error %.4f px\n",
+              worstEdge, worst);
+  EXPECT_LE(worst, 0.35);
+}
+
+TEST_F(RendererTest, RendersAFullHdFrameOfATagACubeAndABoard) {
+  // Same run, same renderer: the cost of a tag, a cube and a board per 1080p frame (no
+  // threshold: the machine's load varies; docs/BENCHMARKS.md has the figures).
+  Scene board = oneBoard(poseAt(-0.02, -0.0125, 0.3, {.rollRad = 0.2, .pitchRad = 0.3}));
+  Scene tag = oneTag(poseAt(0, 0, 0.3, {.rollRad = 0.2, .pitchRad = 0.3}), TagFamily::kTag36h11, 0,
+                     0.05, 0.07);
+  Scene cube;
+  Pose cubePose = poseAt(0, 0, 0.3, {.rollRad = 0.5, .pitchRad = 0.6, .yawRad = 0.7});
+  ASSERT_EQ(appendTaggedObject(cube, 1, cubeLayout("cube", TagFamily::kTag36h11, 0.05, 0.04, 0),
+                               cubePose),
+            0);
+  std::vector<uint8_t> out(static_cast<std::size_t>(camera_.width) * camera_.height);
+  const auto time = [&](const Scene& scene) {
+    EXPECT_EQ(dut_->render(scene, PixelFormat::kGray8, out.data(), camera_.width), 0);
+    const auto start = std::chrono::steady_clock::now();
+    constexpr int kFrames = 5;
+    for (int i = 0; i < kFrames; ++i) {
+      EXPECT_EQ(dut_->render(scene, PixelFormat::kGray8, out.data(), camera_.width), 0);
+    }
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+               .count() /
+           kFrames;
+  };
+  const double boardMs = time(board);
+  const double tagMs = time(tag);
+  const double cubeMs = time(cube);
+  const double emptyMs = time(Scene{});
+  std::printf(
+      "1920x1080 GRAY8 at 0.3 m: empty %.1f ms, board %.1f ms, tag %.1f ms (x%.2f), "
+      "cube %.1f ms (x%.2f)\n",
+      emptyMs, boardMs, tagMs, tagMs / boardMs, cubeMs, cubeMs / boardMs);
+  RecordProperty("board_ms", std::to_string(boardMs));
+  RecordProperty("tag_ms", std::to_string(tagMs));
+  RecordProperty("cube_ms", std::to_string(cubeMs));
 }
 
 }  // namespace

@@ -7,7 +7,10 @@
 #include <cerrno>
 #include <cmath>
 
+#include <set>
+
 #include "common/clock.h"
+#include "tests/sim_source/tag_detect.h"
 
 namespace edgetrack {
 namespace {
@@ -261,6 +264,80 @@ TEST_F(SimSourceTest, RealtimeReturnsEagainWhenTheNextFrameIsNotDueInTime) {
   EXPECT_GE(waited, 19000);
   EXPECT_LT(waited, 400000);
   EXPECT_EQ(dut_->dequeue(frame, 0), -EAGAIN);
+}
+
+TEST(SimSourceConfigTest, RejectsBadTagsAndLayouts) {
+  std::string error;
+  SimSource::Config config = smallConfig();
+  config.targets[0].kind = SimSource::TargetKind::kAprilTag;
+  config.targets[0].tag.tagId = 600;
+  EXPECT_EQ(SimSource::create(config, &error), nullptr);
+  EXPECT_NE(error.find("tagId"), std::string::npos) << error;
+  config.targets[0].tag.tagId = -1;  // blank paper is for cube faces, not a tracked tag
+  EXPECT_EQ(SimSource::create(config, &error), nullptr);
+
+  config = smallConfig();
+  config.targets[0].kind = SimSource::TargetKind::kTaggedObject;
+  config.targets[0].layout = cubeLayout("cube", TagFamily::kTag36h11, 0.05, 0.04, 0);
+  config.targets[0].layout.tags[3].tagToObject.positionM.x() += 0.01;
+  EXPECT_EQ(SimSource::create(config, &error), nullptr);
+  EXPECT_NE(error.find("not centred on a face"), std::string::npos) << error;
+
+  // Six cubes are 36 planar targets, more than a scene draws.
+  config = smallConfig();
+  config.targets.clear();
+  for (uint16_t id = 0; id < 6; ++id) {
+    SimSource::Target t = smallConfig().targets[0];
+    t.id = id;
+    t.kind = SimSource::TargetKind::kTaggedObject;
+    t.layout = cubeLayout("cube", TagFamily::kTag36h11, 0.05, 0.04, 6 * id);
+    config.targets.push_back(t);
+  }
+  EXPECT_EQ(SimSource::create(config, &error), nullptr);
+  EXPECT_NE(error.find("planar targets"), std::string::npos) << error;
+  config.targets.pop_back();
+  EXPECT_NE(SimSource::create(config, &error), nullptr) << error;
+}
+
+TEST_F(SimSourceTest, TagsAndTaggedObjectsAreRenderedWithTheirFramesAsTruth) {
+  SimSource::Config config = smallConfig();
+  config.camera = CameraModel::fromVerticalFov(640, 480, 60.0);
+  config.targets.clear();
+  Pose tagPose;
+  tagPose.positionM = Eigen::Vector3d(-0.04, 0.0, 0.25);
+  SimSource::Target tag;
+  tag.id = 5;
+  tag.kind = SimSource::TargetKind::kAprilTag;
+  tag.tag = {TagFamily::kTag36h11, 21, 0.04, 0.06};
+  tag.trajectory = std::make_shared<StaticTrajectory>(tagPose);
+  config.targets.push_back(tag);
+  Pose cubePose;
+  cubePose.positionM = Eigen::Vector3d(0.05, 0.0, 0.25);
+  cubePose.orientation = orientationFromRollPitchYaw({.pitchRad = 0.3, .yawRad = 0.4});
+  SimSource::Target object;
+  object.id = 6;
+  object.kind = SimSource::TargetKind::kTaggedObject;
+  object.layout = cubeLayout("cube", TagFamily::kTag36h11, 0.05, 0.04, 0);
+  object.trajectory = std::make_shared<StaticTrajectory>(cubePose);
+  config.targets.push_back(object);
+  make(config);
+  FrameView frame;
+  ASSERT_EQ(dut_->dequeue(frame, -1), 0) << dut_->lastError();
+  ASSERT_NE(frame.truth, nullptr);
+  ASSERT_EQ(frame.truth->count, 2u);
+  ASSERT_NE(frame.truth->find(5), nullptr);
+  ASSERT_NE(frame.truth->find(6), nullptr);
+  EXPECT_LT((frame.truth->find(5)->pose.positionM - tagPose.positionM).norm(), 1e-12);
+  EXPECT_LT((frame.truth->find(6)->pose.positionM - cubePose.positionM).norm(), 1e-12);
+  const auto found = testing::detectTags(frame.data, frame.width, frame.height, frame.strideBytes,
+                                         TagFamily::kTag36h11);
+  std::set<int> ids;
+  for (const auto& d : found) ids.insert(d.id);
+  EXPECT_TRUE(ids.count(21)) << "the single tag";
+  // cubeLayout's ids run +x, -x, +y, -y, +z, -z: the camera looks along +z at the -z face.
+  EXPECT_TRUE(ids.count(5)) << "the cube's face towards the camera";
+  EXPECT_FALSE(ids.count(4)) << "the cube's face away from the camera";
+  dut_->requeue(frame);
 }
 
 }  // namespace
