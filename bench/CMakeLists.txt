@@ -3,3 +3,7 @@
 find_package(benchmark REQUIRED)
 add_executable(tracker_bench tracker_bench.cpp)
 target_link_libraries(tracker_bench PRIVATE edgetrack_app benchmark::benchmark)
+# AprilTags: frames from the tests' exact tag renderer, compiled in so the bench needs no tests.
+add_executable(tag_bench tag_bench.cpp ${PROJECT_SOURCE_DIR}/tests/tracker/tag_image.cpp)
+target_include_directories(tag_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/tracker)
+target_link_libraries(tag_bench PRIVATE edgetrack_tracker benchmark::benchmark)

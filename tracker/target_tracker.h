@@ -25,6 +25,10 @@ class TargetTracker {
   virtual void process(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) = 0;
   /// Forgets any state carried between frames (tracking windows, previous pose).
   virtual void reset() = 0;
+  /// Called by the Tracker on every target before any of them processes frame `frameSeq`
+  /// (increasing by one per frame), so that targets sharing a detector (AprilTags of one
+  /// family) detect each frame at most once. Targets with nothing shared ignore it.
+  virtual void beginFrame(uint64_t frameSeq) { (void)frameSeq; }
 };
 
 }  // namespace edgetrack

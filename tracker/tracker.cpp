@@ -98,6 +98,8 @@ int Tracker::process(const FrameView& frame, TrackResult& out) {
   }
 
   out.count = static_cast<uint32_t>(targets_.size());
+  ++frameSeq_;
+  for (auto& t : targets_) t->beginFrame(frameSeq_);
   for (std::size_t i = 0; i < targets_.size(); ++i) {
     targets_[i]->process(gray, camera_, out.targets[i]);
   }

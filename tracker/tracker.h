@@ -46,7 +46,8 @@ class Tracker {
 
   CameraModel camera_;
   std::vector<std::unique_ptr<TargetTracker>> targets_;
-  cv::Mat luma_;  ///< camera-sized conversion buffer for non-gray formats
+  cv::Mat luma_;           ///< camera-sized conversion buffer for non-gray formats
+  uint64_t frameSeq_ = 0;  ///< counts process() calls, for TargetTracker::beginFrame
 };
 
 }  // namespace edgetrack

@@ -19,3 +19,20 @@ edgetrack_add_test(tracker_distortion_test SOURCES distortion_test.cpp LIBS edge
                    LABEL tracker)
 edgetrack_add_test(tracker_pose_solver_test SOURCES pose_solver_test.cpp LIBS edgetrack_tracker
                    LABEL tracker)
+
+# AprilTags: an exact tag renderer of libapriltag's layout, the detector, tags and bundles.
+add_library(edgetrack_tag_image_test_support STATIC tag_image.cpp)
+target_include_directories(edgetrack_tag_image_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(edgetrack_tag_image_test_support PUBLIC edgetrack_tracker)
+edgetrack_add_test(tracker_tag_image_test SOURCES tag_image_test.cpp
+                   LIBS edgetrack_tag_image_test_support LABEL tracker)
+edgetrack_add_test(tracker_apriltag_test SOURCES apriltag_test.cpp
+                   LIBS edgetrack_tag_image_test_support LABEL tracker)
+edgetrack_add_test(tracker_tag_bundle_test SOURCES tag_bundle_test.cpp
+                   LIBS edgetrack_tag_image_test_support LABEL tracker)
+# Interposes malloc (apps/common/alloc_counter.h): its own binary.
+add_executable(tracker_apriltag_allocation_test apriltag_allocation_test.cpp)
+target_link_libraries(tracker_apriltag_allocation_test PRIVATE edgetrack_tag_image_test_support
+                      edgetrack_alloc_counter GTest::gtest GTest::gtest_main)
+gtest_discover_tests(tracker_apriltag_allocation_test PROPERTIES LABELS "tracker"
+                     DISCOVERY_TIMEOUT 60)

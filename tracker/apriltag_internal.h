@@ -1,0 +1,160 @@
+// SPDX-License-Identifier: Apache-2.0
+// Internals shared by the AprilTag detector, the single-tag tracker and the tag-bundle tracker.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+#include "common/camera_model.h"
+#include "common/pose.h"
+#include "tracker/apriltag.h"
+#include "tracker/apriltag_family.h"
+
+struct apriltag_detector;
+
+namespace edgetrack {
+
+/// Most detections kept from one frame; more are dropped (and counted as detections only).
+inline constexpr int kMaxTagDetections = 128;
+
+/// One accepted libapriltag detection in our conventions.
+struct TagDetection {
+  int id = 0;
+  int hamming = 0;
+  float decisionMargin = 0;
+  /// Pixels, OpenCV's convention; corner k is tagCorner(k) of the tag frame (see below).
+  std::array<Eigen::Vector2d, 4> corners{};
+};
+
+/// The tag-frame corner k (metres) of a tag of edge `sizeM`: libapriltag's corner order, which
+/// is also the point order cv::SOLVEPNP_IPPE_SQUARE requires:
+/// 0 (-s/2, +s/2), 1 (+s/2, +s/2), 2 (+s/2, -s/2), 3 (-s/2, -s/2).
+Eigen::Vector3d tagCorner(int k, double sizeM);
+
+/// The result of one full detection.
+struct TagDetectionSet {
+  uint64_t frameSeq = 0;  ///< the frame it was detected in
+  int count = 0;
+  std::array<TagDetection, kMaxTagDetections> tags{};
+  /// The detection of `id`, or nullptr.
+  const TagDetection* find(int id) const;
+};
+
+/// What a tracker gets when it asks for this frame's full detection.
+struct DetectionResult {
+  /// This frame's detections, or nullptr while they are still being computed (pending).
+  const TagDetectionSet* fresh = nullptr;
+  /// The latest older frame's detections that are not older than a few frames, or nullptr: to
+  /// be refined locally like a tracking prediction.
+  const TagDetectionSet* stale = nullptr;
+  bool pending = false;  ///< the worker overran the deadline on this frame
+};
+
+/// What a full detection dropped, for the counters.
+struct TagRejections {
+  int border = 0;
+  int margin = 0;
+  int hamming = 0;
+};
+
+/// libapriltag on `gray`, filtered by `options`, into `out` (what it drops goes to `rejected`).
+/// Allocates (libapriltag does, every call); its arrays are freed before it returns.
+void detectTags(apriltag_detector* td, const AprilTagOptions& options, const cv::Mat& gray,
+                TagDetectionSet& out, TagRejections& rejected);
+
+struct AprilTagDetector::Impl {
+  struct Worker;
+
+  AprilTagOptions options;
+  std::shared_ptr<const TagFamilyHandle> family;  // shared with the worker
+
+  // Which ids some target wants (registered at target creation) and which unconfigured ids
+  // have been reported already. Sized once to the family's id count.
+  std::vector<uint8_t> registered;
+  std::vector<uint8_t> reported;
+  std::vector<int> newUnconfigured;  // capacity = id count: push_back never reallocates
+  mutable std::mutex mutex;          // counters and unconfigured ids (read from other threads)
+  AprilTagCounters counters;
+
+  // Per-frame state, frame-loop thread only.
+  uint64_t frameSeq = 1;
+  bool queuedThisFrame = false;
+  bool haveDeadline = false;
+  std::chrono::steady_clock::time_point frameDeadline{};
+  bool haveCurrent = false;
+  TagDetectionSet current;  // the latest detections handed to the trackers
+  std::shared_ptr<Worker> worker;
+  std::thread thread;
+
+  ~Impl();
+  /// Sets up libapriltag and the worker thread. Empty on success, else why not.
+  std::string init(const AprilTagOptions& o);
+  /// A target wants `id`: its detections are not "unconfigured".
+  void registerId(int id);
+  /// A new frame: `seq` from the Tracker's per-frame hook; the same seq twice is one frame.
+  void beginFrame(uint64_t seq);
+  /// A new frame for a target driven without a Tracker (no per-frame hook).
+  void beginStandaloneFrame() { beginFrame(frameSeq + 1); }
+  /// This frame's full detection, run at most once per frame whatever the number of callers,
+  /// on the worker thread. `deadline` bounds the wait when detectBudgetMs > 0 (the earliest
+  /// deadline of the frame's callers wins); `wait` false: start it and return at once (tracking
+  /// bundles look for newly visible faces this way). Allocation-free after the first frame.
+  /// `start` false: only collect what the worker has finished, start nothing (polling).
+  DetectionResult request(const cv::Mat& gray, std::chrono::steady_clock::time_point deadline,
+                          bool wait, bool start = true);
+
+ private:
+  void consume(const TagDetectionSet& set, const TagRejections& rejected);
+};
+
+/// Tracking-mode refinement of one tag: the four outer edges of the square searched along their
+/// normals around `predicted` (pixels, tagCorner order), fitted as lines and intersected.
+/// `searchPx` bounds the search either side of each predicted edge. Allocation-free. Returns
+/// false when an edge is not found clearly (occluded, out of the image, blurred away).
+bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
+                      const std::array<Eigen::Vector2d, 4>& predicted, double searchPx,
+                      std::array<Eigen::Vector2d, 4>& refined);
+
+/// Samples the cells of `id` (data bits and the border rings) through the homography of
+/// `corners` and counts the cells that disagree with the family's code. Returns -1 when the
+/// contrast is too low to read. Allocation-free.
+int tagCodeMismatches(const cv::Mat& gray, const TagFamilyHandle& family, int id,
+                      const std::array<Eigen::Vector2d, 4>& corners, double minContrast);
+
+/// refineTagCorners() from `seed` with a search of 0.8 cell, then the code of `id` checked
+/// (at most maxHamming cells wrong) and the border margin kept: how tracking mode measures a
+/// tag, and how libapriltag's own corners (~0.3 px off at decimate 2) are polished.
+bool refineAndVerifyTag(const cv::Mat& gray, const TagFamilyHandle& family, int id,
+                        const std::array<Eigen::Vector2d, 4>& seed, const AprilTagOptions& options,
+                        std::array<Eigen::Vector2d, 4>& refined);
+
+/// One corner of `predicted` is within `marginPx` of the border (or outside the image).
+bool nearImageBorder(const std::array<Eigen::Vector2d, 4>& corners, int width, int height,
+                     double marginPx);
+
+/// Constant-velocity prediction one frame ahead from the last two poses.
+Pose predictPose(const Pose& last, const Pose* previous);
+
+/// A start for the other planar solution of a plane seen at `pose`: the plane's normal (in the
+/// target frame, through `centreTarget`) reflected about the line of sight to its centre, so
+/// that LM finds the second minimum without OpenCV (allocation-free). Near face-on the
+/// reflection is the pose itself, so the normal is tilted a little further instead.
+Pose mirroredPlanarPose(const Pose& pose, const Eigen::Vector3d& centreTarget,
+                        const Eigen::Vector3d& normalTarget);
+
+/// IPPE_SQUARE (OpenCV) on the four undistorted corners, both solutions, also solved with the
+/// corners turned by 90 degrees (OpenCV 4.6's rotation vectors are singular at 180 degrees).
+/// Writes up to 4 candidate tag->camera poses; returns how many. Allocates (OpenCV).
+int ippeSquareCandidates(const std::array<Eigen::Vector2d, 4>& normalised, double sizeM,
+                         Pose out[4]);
+
+}  // namespace edgetrack
