@@ -2,7 +2,8 @@
 find_package(nlohmann_json 3 REQUIRED)
 
 # What both programs share: configuration, the pipeline and its set-up.
-add_library(edgetrack_app STATIC common/config.cpp common/pipeline.cpp common/setup.cpp
+add_library(edgetrack_app STATIC common/config.cpp common/tag_layout_file.cpp common/tag_sheet.cpp
+                                 common/pipeline.cpp common/setup.cpp
                                  common/bench_frames.cpp common/source_supervisor.cpp)
 target_include_directories(edgetrack_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_app PUBLIC edgetrack_sim edgetrack_tracker edgetrack_transport
@@ -31,7 +32,8 @@ add_executable(edgetrack edgetrack/main.cpp edgetrack/monitor.cpp edgetrack/pose
                          edgetrack/bench_command.cpp $<TARGET_OBJECTS:edgetrack_alloc_counter>
                          edgetrack/render_command.cpp edgetrack/spy_command.cpp
                          edgetrack/log2csv_command.cpp edgetrack/sweep_command.cpp
-                         edgetrack/calibrate_command.cpp edgetrack/list_cameras_command.cpp)
+                         edgetrack/calibrate_command.cpp edgetrack/list_cameras_command.cpp
+                         edgetrack/print_tags_command.cpp)
 include(GNUInstallDirs)
 target_compile_definitions(edgetrack PRIVATE
                            EDGETRACK_INSTALL_JAVA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/java")

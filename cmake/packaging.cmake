@@ -44,6 +44,9 @@ if(TARGET edgetrack_lcm_java)
           DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
 endif()
 install(FILES README.md docs/DESIGN.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# Ready-made tagged-object layouts, for `kind = "tag_bundle"` and `edgetrack print-tags`.
+install(FILES presets/objects/cube50.toml presets/objects/plate3.toml
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/edgetrack/objects)
 install(FILES systemd/examples/99-edgetrack-camera.rules systemd/examples/realtime.conf
               systemd/examples/camera.conf
         DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)

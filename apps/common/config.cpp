@@ -16,6 +16,7 @@
 #include <fmt/ranges.h>
 #include <toml.hpp>
 
+#include "apps/common/tag_layout_file.h"
 #include "apps/common/toml_reader.h"
 
 #include "tracker/board.h"
@@ -24,6 +25,9 @@ namespace edgetrack {
 namespace {
 
 using TableReader = TomlTableReader;
+
+// The tracker's and the status message's capacity (kMaxTargets, lcmt_status.MAX_TARGETS).
+constexpr std::size_t kMaxConfigTargets = 16;
 
 void readSim(TableReader& r, SimSourceConfig& s) {
   r.getInt("width", s.width, 16, 16384);
@@ -108,12 +112,7 @@ std::string quoted(const std::string& s) {
   return out + "\"";
 }
 
-TargetConfig readTarget(TableReader& r, const toml::value& at) {
-  TargetConfig t;
-  const toml::value* id = r.find("id");
-  if (id == nullptr) r.fail(at, "id", "is required");
-  r.getInt("id", t.id, 0, 65535);
-  r.getString("kind", t.kind, {"checkerboard"});
+void readCheckerboard(TableReader& r, const toml::value& at, TargetConfig& t) {
   if (const toml::value* ic = r.find("inner_corners")) {
     if (!ic->is_array() || ic->as_array().size() != 2 || !ic->as_array()[0].is_integer() ||
         !ic->as_array()[1].is_integer()) {
@@ -124,14 +123,112 @@ TargetConfig readTarget(TableReader& r, const toml::value& at) {
   }
   r.getDouble("square_size_m", t.squareSizeM, 0.0, 10.0, true);
   r.getDouble("margin_m", t.marginM, 0.0, 10.0);
-  r.finish();
   // The board's x axis runs along its longer side whichever way round the user wrote it.
   if (t.innerCornersY > t.innerCornersX) std::swap(t.innerCornersX, t.innerCornersY);
   BoardSpec spec{t.innerCornersX, t.innerCornersY, t.squareSizeM};
   if (const std::string e = spec.validate(); !e.empty()) {
     r.fail(r.find("inner_corners") ? *r.find("inner_corners") : at, "inner_corners", e);
   }
-  return t;
+}
+
+// kind = "apriltag": returns the last tag id of the range (tag_id alone: the same as the first).
+int readAprilTag(TableReader& r, const toml::value& at, TargetConfig& t) {
+  std::string family = tagFamilyName(t.family);
+  r.getString("family", family, {"tag36h11", "tagStandard41h12", "tag25h9", "tag16h5"});
+  t.family = *tagFamilyFromName(family);
+  const int maxId = tagFamilyIdCount(t.family) - 1;
+  const toml::value* one = r.find("tag_id");
+  const toml::value* range = r.find("tag_ids");
+  if ((one == nullptr) == (range == nullptr)) {
+    r.fail(at, "tag_id", "an apriltag target needs tag_id = N or tag_ids = [first, last]");
+  }
+  int last = 0;
+  if (one != nullptr) {
+    r.getInt("tag_id", t.tagId, 0, maxId);
+    last = t.tagId;
+  } else {
+    if (!range->is_array() || range->as_array().size() != 2 || !range->as_array()[0].is_integer() ||
+        !range->as_array()[1].is_integer()) {
+      r.fail(*range, "tag_ids", "must be two integers, [first, last], e.g. [0, 5]");
+    }
+    const int64_t first = range->as_array()[0].as_integer();
+    const int64_t end = range->as_array()[1].as_integer();
+    if (first < 0 || end > maxId || end < first) {
+      r.fail(*range, "tag_ids",
+             fmt::format("must satisfy 0 <= first <= last <= {} ({} ids), got [{}, {}]", maxId,
+                         family, first, end));
+    }
+    t.tagId = static_cast<int>(first);
+    last = static_cast<int>(end);
+  }
+  if (r.find("size_m") == nullptr) {
+    r.fail(at, "size_m", "is required: the edge of the tag's black square, in metres");
+  }
+  r.getDouble("size_m", t.tagSizeM, 0.0, 10.0, true);
+  t.paperM = t.tagSizeM * tagFamilyPrintedRatio(t.family);
+  r.getDouble("paper_m", t.paperM, t.tagSizeM, 10.0);
+  return last;
+}
+
+void readBundle(TableReader& r, const toml::value& at, const std::string& file, TargetConfig& t) {
+  if (r.find("layout") == nullptr) {
+    r.fail(at, "layout", "is required: the tagged object's layout file (e.g. \"cube50.toml\")");
+  }
+  r.getString("layout", t.layoutPath);
+  if (std::filesystem::path(t.layoutPath).is_relative()) {
+    t.layoutPath =
+        (std::filesystem::path(file).parent_path() / t.layoutPath).lexically_normal().string();
+  }
+  std::string error;
+  auto layout = loadTagLayout(t.layoutPath, &error);
+  if (!layout) r.fail(*r.find("layout"), "layout", error);
+  t.layout = std::move(*layout);
+}
+
+// One [[target]] table; an apriltag range comes back as one target per tag id.
+std::vector<TargetConfig> readTarget(TableReader& r, const toml::value& at,
+                                     const std::string& file) {
+  TargetConfig t;
+  const toml::value* id = r.find("id");
+  if (id == nullptr) r.fail(at, "id", "is required");
+  r.getInt("id", t.id, 0, 65535);
+  r.getString("kind", t.kind, {"checkerboard", "apriltag", "tag_bundle"});
+  r.getArray("sim_offset_m", t.simOffsetM, -100.0, 100.0);
+  int lastTagId = 0;
+  if (t.kind == "checkerboard") {
+    readCheckerboard(r, at, t);
+  } else if (t.kind == "apriltag") {
+    lastTagId = readAprilTag(r, at, t);
+  } else {
+    readBundle(r, at, file, t);
+  }
+  // Keys of another kind are unknown here: a board's square_size_m on a tag is a mistake.
+  r.finish();
+  std::vector<TargetConfig> out{t};
+  for (int tagId = t.tagId + 1; t.kind == "apriltag" && tagId <= lastTagId; ++tagId) {
+    TargetConfig next = t;
+    next.tagId = tagId;
+    const int targetId = t.id + (tagId - t.tagId);
+    if (targetId > 65535) r.fail(at, "tag_ids", "the range runs past target id 65535");
+    next.id = static_cast<uint16_t>(targetId);
+    out.push_back(next);
+  }
+  return out;
+}
+
+void readAprilTagTable(TableReader& r, AprilTagConfig& a) {
+  r.getDouble("decimate", a.decimate, 1.0, 8.0);
+  r.getDouble("blur_sigma", a.blurSigma, 0.0, 10.0);
+  r.getInt("threads", a.threads, 1, 64);
+  r.getBool("refine_edges", a.refineEdges);
+  r.getDouble("sharpening", a.sharpening, 0.0, 10.0);
+  r.getInt("min_white_black_diff", a.minWhiteBlackDiff, 0, 255);
+  r.getDouble("min_decision_margin", a.minDecisionMargin, 0.0, 1000.0);
+  r.getInt("max_hamming", a.maxHamming, 0, 2);
+  r.getDouble("border_margin_px", a.borderMarginPx, 0.0, 1000.0);
+  r.getBool("tracking", a.tracking);
+  r.getDouble("detect_budget_ms", a.detectBudgetMs, 0.0, 10000.0);
+  r.finish();
 }
 
 DaemonConfig readConfig(const toml::value& root, const std::string& file) {
@@ -214,15 +311,29 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
     top.fail(targets ? *targets : root, "target", "at least one [[target]] table is required");
   }
   const auto& arr = targets->as_array();
-  if (arr.size() > 16)
-    top.fail(*targets, "target", fmt::format("at most 16 targets, got {}", arr.size()));
   for (std::size_t i = 0; i < arr.size(); ++i) {
     TableReader r(arr[i], fmt::format("target[{}]", i), file);
-    TargetConfig t = readTarget(r, arr[i]);
-    for (const TargetConfig& other : c.targets) {
-      if (other.id == t.id) r.fail(arr[i], "id", fmt::format("duplicate target id {}", t.id));
+    for (TargetConfig& t : readTarget(r, arr[i], file)) {
+      for (const TargetConfig& other : c.targets) {
+        if (other.id == t.id) r.fail(arr[i], "id", fmt::format("duplicate target id {}", t.id));
+        if (t.kind == "apriltag" && other.kind == "apriltag" && other.family == t.family &&
+            other.tagId == t.tagId) {
+          r.fail(arr[i], "tag_id",
+                 fmt::format("{} id {} is already target {}", tagFamilyName(t.family), t.tagId,
+                             other.id));
+        }
+      }
+      c.targets.push_back(std::move(t));
+      if (c.targets.size() > kMaxConfigTargets) {
+        top.fail(
+            *targets, "target",
+            fmt::format("at most {} targets (tag ranges count one per id)", kMaxConfigTargets));
+      }
     }
-    c.targets.push_back(t);
+  }
+  if (const toml::value* a = top.find("apriltag")) {
+    TableReader r(*a, "apriltag", file);
+    readAprilTagTable(r, c.apriltag);
   }
   if (const toml::value* l = top.find("lcm")) {
     TableReader r(*l, "lcm", file);
@@ -244,29 +355,14 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
 
 std::optional<DaemonConfig> parseConfig(const std::string& text, const std::string& name,
                                         std::string* error) {
-  try {
-    std::istringstream in(text);
-    const toml::value root = toml::parse(in, name);
-    return readConfig(root, name);
-  } catch (const TomlError& e) {
-    if (error) *error = e.message;
-  } catch (const toml::syntax_error& e) {
-    if (error) *error = fmt::format("{}: not valid TOML:\n{}", name, e.what());
-  } catch (const std::exception& e) {
-    if (error) *error = fmt::format("{}: {}", name, e.what());
-  }
-  return std::nullopt;
+  return parseTomlText(text, name, error,
+                       [&](const toml::value& root) { return readConfig(root, name); });
 }
 
 std::optional<DaemonConfig> loadConfig(const std::string& path, std::string* error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (error) *error = fmt::format("{}: cannot open: {}", path, std::strerror(errno));
-    return std::nullopt;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parseConfig(text.str(), path, error);
+  std::string text;
+  if (!readTextFile(path, &text, error)) return std::nullopt;
+  return parseConfig(text, path, error);
 }
 
 std::string formatConfig(const DaemonConfig& c) {
@@ -319,11 +415,30 @@ std::string formatConfig(const DaemonConfig& c) {
         s.depthAmplitudeM, s.lateralAmplitudeM, s.maxTiltDeg, s.maxRollDeg, s.periodS, s.rollDeg,
         s.pitchDeg, s.yawDeg, s.offsetXM, s.offsetYM, s.frames, s.background);
   for (const TargetConfig& t : c.targets) {
-    out += fmt::format(
-        "[[target]]\nid = {}\nkind = \"{}\"\ninner_corners = [{}, {}]\nsquare_size_m = {}\n"
-        "margin_m = {}\n\n",
-        t.id, t.kind, t.innerCornersX, t.innerCornersY, t.squareSizeM, t.marginM);
+    out += fmt::format("[[target]]\nid = {}\nkind = \"{}\"\n", t.id, t.kind);
+    if (t.kind == "checkerboard") {
+      out += fmt::format("inner_corners = [{}, {}]\nsquare_size_m = {}\nmargin_m = {}\n",
+                         t.innerCornersX, t.innerCornersY, t.squareSizeM, t.marginM);
+    } else if (t.kind == "apriltag") {
+      out += fmt::format("family = \"{}\"\ntag_id = {}\nsize_m = {}\npaper_m = {}\n",
+                         tagFamilyName(t.family), t.tagId, t.tagSizeM, t.paperM);
+    } else {
+      out += fmt::format("layout = {}  # {}: {} {} tags\n", quoted(t.layoutPath), t.layout.name,
+                         t.layout.tags.size(), tagFamilyName(t.layout.family));
+    }
+    if (t.simOffsetM != std::array<double, 3>{}) {
+      out += fmt::format("sim_offset_m = [{}, {}, {}]\n", t.simOffsetM[0], t.simOffsetM[1],
+                         t.simOffsetM[2]);
+    }
+    out += "\n";
   }
+  const AprilTagConfig& a = c.apriltag;
+  out += fmt::format(
+      "[apriltag]\ndecimate = {}\nblur_sigma = {}\nthreads = {}\nrefine_edges = {}\n"
+      "sharpening = {}\nmin_white_black_diff = {}\nmin_decision_margin = {}\nmax_hamming = {}\n"
+      "border_margin_px = {}\ntracking = {}\ndetect_budget_ms = {}\n\n",
+      a.decimate, a.blurSigma, a.threads, a.refineEdges, a.sharpening, a.minWhiteBlackDiff,
+      a.minDecisionMargin, a.maxHamming, a.borderMarginPx, a.tracking, a.detectBudgetMs);
   out += fmt::format(
       "[lcm]\nurl = \"{}\"\npose_channel = \"{}\"\nstatus_channel = \"{}\"\ntruth_channel = "
       "\"{}\"\n",

@@ -2,10 +2,13 @@
 // The daemon's configuration file: its schema, its defaults and its validation.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "common/tag_layout.h"
 
 namespace edgetrack {
 
@@ -59,13 +62,43 @@ struct LibcameraSettings {
   int buffers = 4;
 };
 
+/// One [[target]]. A tag target written with `tag_ids = [first, last]` is expanded into one
+/// target per tag id, with target ids id, id + 1, ... (a tag's size is configured per id range).
 struct TargetConfig {
   uint16_t id = 0;
-  std::string kind = "checkerboard";
+  std::string kind = "checkerboard";  ///< "checkerboard", "apriltag" or "tag_bundle"
+  // kind = "checkerboard"
   int innerCornersX = 9;
   int innerCornersY = 6;
   double squareSizeM = 0.005;
   double marginM = 0.005;  ///< white border around the squares (rendering only)
+  // kind = "apriltag": one tag
+  TagFamily family = TagFamily::kTag36h11;
+  int tagId = 0;
+  double tagSizeM = 0;  ///< edge of the black border's outer square, metres
+  double paperM = 0;    ///< white square it is printed on (rendering only); 0: the family's border
+  // kind = "tag_bundle": a tagged object described by a layout file
+  std::string layoutPath;  ///< resolved relative to the configuration file's folder
+  TagLayout layout;        ///< as read from layoutPath
+  /// Synthetic source only: added to the target's position on the scripted or static path
+  /// (camera frame, metres), so several targets can be shown side by side.
+  std::array<double, 3> simOffsetM{};
+};
+
+/// [apriltag]: libapriltag's detector settings and edgetrack's filters, for every tag family in
+/// use (one detector per family, shared by all its targets).
+struct AprilTagConfig {
+  double decimate = 2.0;          ///< quad_decimate: detect on an image this many times smaller
+  double blurSigma = 0.0;         ///< quad_sigma: Gaussian blur before detection (noisy images)
+  int threads = 1;                ///< detector threads
+  bool refineEdges = true;        ///< snap quad edges to image gradients (needed with decimate)
+  double sharpening = 0.25;       ///< decode_sharpening
+  int minWhiteBlackDiff = 5;      ///< raise on noisy images: fewer, cheaper candidate quads
+  double minDecisionMargin = 30;  ///< weaker decodes are dropped (false detections)
+  int maxHamming = 1;             ///< bit errors corrected at most
+  double borderMarginPx = 3.0;    ///< tags with a corner this close to the image border dropped
+  bool tracking = true;           ///< refine predicted corners instead of detecting every frame
+  double detectBudgetMs = 40;     ///< most milliseconds a frame waits for full detection
 };
 
 struct LcmConfig {
@@ -84,6 +117,7 @@ struct DaemonConfig {
   V4l2Settings v4l2;
   LibcameraSettings libcamera;
   std::vector<TargetConfig> targets;
+  AprilTagConfig apriltag;
   LcmConfig lcm;
   double statusPeriodS = 1.0;
   double maxReprojectionPx = 1.0;  ///< poses with a larger RMS reprojection error are not published

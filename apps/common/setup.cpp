@@ -9,6 +9,7 @@
 #include "capture/libcamera_source.h"
 #include "capture/v4l2_source.h"
 #include "sim_source/sim_source.h"
+#include "tracker/apriltag.h"
 #include "tracker/board.h"
 #include "tracker/camera_file.h"
 #include "tracker/checkerboard_tracker.h"
@@ -31,28 +32,49 @@ CheckerboardPattern patternOf(const TargetConfig& t) {
   return p;
 }
 
+// Moves another trajectory by a fixed offset in the camera frame: targets side by side.
+class OffsetTrajectory final : public Trajectory {
+ public:
+  OffsetTrajectory(std::shared_ptr<const Trajectory> inner, const Eigen::Vector3d& offsetM)
+      : inner_(std::move(inner)), offsetM_(offsetM) {}
+  Pose at(double tSeconds) const override {
+    Pose p = inner_->at(tSeconds);
+    p.positionM += offsetM_;
+    return p;
+  }
+
+ private:
+  std::shared_ptr<const Trajectory> inner_;
+  Eigen::Vector3d offsetM_;
+};
+
+// The configured motion of a target whose point `pivot` (target frame) should follow the path:
+// a board's centre, a tag's or an object's origin.
 std::shared_ptr<const Trajectory> trajectoryOf(const SimSourceConfig& s,
-                                               const CheckerboardPattern& board) {
-  // Both motions move the board's centre, not its origin corner, so that it stays in view.
-  const Eigen::Vector3d centre = checkerboardCentreM(board);
+                                               const Eigen::Vector3d& pivot,
+                                               const std::array<double, 3>& offset) {
+  std::shared_ptr<const Trajectory> path;
   if (s.motion == "static") {
     Pose pose;
     pose.orientation = orientationFromRollPitchYaw(
         {s.rollDeg * kDegToRad, s.pitchDeg * kDegToRad, s.yawDeg * kDegToRad});
     pose.positionM =
-        Eigen::Vector3d(s.offsetXM, s.offsetYM, s.distanceM) - pose.orientation * centre;
-    return std::make_shared<StaticTrajectory>(pose);
+        Eigen::Vector3d(s.offsetXM, s.offsetYM, s.distanceM) - pose.orientation * pivot;
+    path = std::make_shared<StaticTrajectory>(pose);
+  } else {
+    ScriptedTrajectoryParams p;
+    p.pivotInTargetM = pivot;
+    p.nominalDistanceM = s.distanceM;
+    p.depthAmplitudeM = s.depthAmplitudeM;
+    p.lateralAmplitudeXM = s.lateralAmplitudeM;
+    p.lateralAmplitudeYM = 0.6 * s.lateralAmplitudeM;
+    p.maxTiltDeg = s.maxTiltDeg;
+    p.rollAmplitudeDeg = s.maxRollDeg;
+    p.periodS = s.periodS;
+    path = std::make_shared<ScriptedTrajectory>(p);
   }
-  ScriptedTrajectoryParams p;
-  p.pivotInTargetM = centre;
-  p.nominalDistanceM = s.distanceM;
-  p.depthAmplitudeM = s.depthAmplitudeM;
-  p.lateralAmplitudeXM = s.lateralAmplitudeM;
-  p.lateralAmplitudeYM = 0.6 * s.lateralAmplitudeM;
-  p.maxTiltDeg = s.maxTiltDeg;
-  p.rollAmplitudeDeg = s.maxRollDeg;
-  p.periodS = s.periodS;
-  return std::make_shared<ScriptedTrajectory>(p);
+  if (offset == std::array<double, 3>{}) return path;
+  return std::make_shared<OffsetTrajectory>(path, Eigen::Vector3d(offset[0], offset[1], offset[2]));
 }
 
 PixelFormat pixelFormatOf(const std::string& fourcc) {
@@ -97,7 +119,86 @@ std::unique_ptr<FrameSource> makeCameraSource(const DaemonConfig& config, std::s
   return std::make_unique<SupervisedSource>(std::move(source), [raw] { return raw->lastError(); });
 }
 
+AprilTagOptions tagOptionsOf(const DaemonConfig& config, TagFamily family) {
+  const AprilTagConfig& a = config.apriltag;
+  AprilTagOptions o;
+  o.family = family;
+  o.decimate = a.decimate;
+  o.blurSigma = a.blurSigma;
+  o.threads = a.threads;
+  o.refineEdges = a.refineEdges;
+  o.sharpening = a.sharpening;
+  o.minWhiteBlackDiff = a.minWhiteBlackDiff;
+  o.minDecisionMargin = a.minDecisionMargin;
+  o.maxHamming = a.maxHamming;
+  o.borderMarginPx = a.borderMarginPx;
+  o.maxReprojectionErrorPx = config.maxReprojectionPx;
+  o.trackingMode = a.tracking;
+  o.detectBudgetMs = a.detectBudgetMs;
+  return o;
+}
+
+// A tag or tagged-object target on the detector of its family (made on first use and shared, so
+// a frame is detected once however many tag targets there are).
+std::unique_ptr<TargetTracker> makeTagTarget(
+    const DaemonConfig& config, const TargetConfig& t,
+    std::vector<std::shared_ptr<AprilTagDetector>>& detectors, std::string* error) {
+  const TagFamily family = t.kind == "apriltag" ? t.family : t.layout.family;
+  std::shared_ptr<AprilTagDetector> detector;
+  for (const auto& d : detectors) {
+    if (d->options().family == family) detector = d;
+  }
+  if (!detector) {
+    detector = AprilTagDetector::create(tagOptionsOf(config, family), error);
+    if (!detector) {
+      if (error)
+        *error =
+            fmt::format("{}: [apriltag] for {}: {}", config.path, tagFamilyName(family), *error);
+      return nullptr;
+    }
+    detectors.push_back(detector);
+  }
+  std::unique_ptr<TargetTracker> tracker =
+      t.kind == "apriltag" ? makeAprilTagTracker(t.id, detector, t.tagId, t.tagSizeM, error)
+                           : makeTagBundleTracker(t.id, detector, t.layout, error);
+  if (!tracker && error) *error = fmt::format("{}: target {}: {}", config.path, t.id, *error);
+  return tracker;
+}
+
 }  // namespace
+
+bool makeTargetTrackers(const DaemonConfig& config,
+                        std::vector<std::unique_ptr<TargetTracker>>& targets,
+                        std::vector<std::shared_ptr<AprilTagDetector>>& tagDetectors,
+                        std::string* error, bool stillImages) {
+  DaemonConfig still = config;
+  if (stillImages) {
+    still.apriltag.tracking = false;
+    still.apriltag.detectBudgetMs = 0;
+  }
+  for (const TargetConfig& t : config.targets) {
+    if (t.kind != "checkerboard") {
+      auto tracker = makeTagTarget(still, t, tagDetectors, error);
+      if (!tracker) return false;
+      targets.push_back(std::move(tracker));
+      continue;
+    }
+    const BoardSpec spec{t.innerCornersX, t.innerCornersY, t.squareSizeM};
+    CheckerboardOptions options;
+    options.maxReprojectionErrorPx = config.maxReprojectionPx;
+    // A frame never waits longer than this for the full search (OpenCV's can take minutes on a
+    // noisy frame); the search goes on beside the pipeline and its result seeds tracking.
+    options.searchBudgetMs = stillImages ? 0.0 : kDaemonSearchBudgetMs;
+    options.trackingMode = !stillImages;
+    auto tracker = CheckerboardTracker::create(t.id, spec, options, error);
+    if (!tracker) {
+      if (error) *error = fmt::format("{}: target {}: {}", config.path, t.id, *error);
+      return false;
+    }
+    targets.push_back(std::move(tracker));
+  }
+  return true;
+}
 
 CameraModel simCamera(const SimSourceConfig& sim) {
   return CameraModel::fromVerticalFov(sim.width, sim.height, sim.verticalFovDeg);
@@ -132,23 +233,23 @@ std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, st
   sc.frameLimit = s.frames;
   sc.background = s.background == "flat" ? Background::flat(0.5f, 0.5f, 0.5f) : Background::sky();
   std::vector<std::unique_ptr<TargetTracker>> targets;
+  if (!makeTargetTrackers(config, targets, parts->tagDetectors, error)) return nullptr;
   for (const TargetConfig& t : config.targets) {
-    const BoardSpec spec{t.innerCornersX, t.innerCornersY, t.squareSizeM};
-    CheckerboardOptions options;
-    options.maxReprojectionErrorPx = config.maxReprojectionPx;
-    // A frame never waits longer than this for the full search (OpenCV's can take minutes on a
-    // noisy frame); the search goes on beside the pipeline and its result seeds tracking.
-    options.searchBudgetMs = kDaemonSearchBudgetMs;
-    auto tracker = CheckerboardTracker::create(t.id, spec, options, error);
-    if (!tracker) {
-      if (error) *error = fmt::format("{}: target {}: {}", config.path, t.id, *error);
-      return nullptr;
-    }
-    targets.push_back(std::move(tracker));
     SimSource::Target st;
     st.id = t.id;
-    st.board = patternOf(t);
-    st.trajectory = trajectoryOf(s, st.board);
+    if (t.kind == "checkerboard") {
+      st.board = patternOf(t);
+      // Both motions move the board's centre, not its origin corner, so that it stays in view.
+      st.trajectory = trajectoryOf(s, checkerboardCentreM(st.board), t.simOffsetM);
+    } else if (t.kind == "apriltag") {
+      st.kind = SimSource::TargetKind::kAprilTag;
+      st.tag = AprilTagPattern{t.family, t.tagId, t.tagSizeM, t.paperM};
+      st.trajectory = trajectoryOf(s, Eigen::Vector3d::Zero(), t.simOffsetM);
+    } else {
+      st.kind = SimSource::TargetKind::kTaggedObject;
+      st.layout = t.layout;
+      st.trajectory = trajectoryOf(s, Eigen::Vector3d::Zero(), t.simOffsetM);
+    }
     sc.targets.push_back(std::move(st));
   }
   if (camera) {

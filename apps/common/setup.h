@@ -9,6 +9,7 @@
 #include "apps/common/source_supervisor.h"
 #include "capture/frame_source.h"
 #include "common/camera_model.h"
+#include "tracker/apriltag.h"
 #include "tracker/tracker.h"
 
 namespace edgetrack {
@@ -21,12 +22,25 @@ struct PipelineParts {
   /// asks it which state to report (SupervisedSource::reportedState). nullptr for the sim.
   SupervisedSource* supervisor = nullptr;
   std::unique_ptr<Tracker> tracker;
+  /// One per tag family in use, shared with the tag targets inside `tracker`: the daemon reads
+  /// their counters and the tag ids seen without a configured size from here.
+  std::vector<std::shared_ptr<AprilTagDetector>> tagDetectors;
 };
 
 /// Everything a configuration names that can be checked before streaming (the calibration file,
 /// the targets) is checked here; errors name the file and field. The source is created, not
 /// started.
 std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, std::string* error);
+
+/// The detectors of the configured targets, in the configuration's order, appended to `targets`;
+/// tag targets share one AprilTagDetector per family, appended to `tagDetectors`. The daemon's
+/// settings apply (bounded full search, [apriltag]); with `stillImages` every frame is taken as
+/// an unrelated picture: no tracking between frames and no time budget (edgetrack pose). False
+/// with *error naming the target.
+bool makeTargetTrackers(const DaemonConfig& config,
+                        std::vector<std::unique_ptr<TargetTracker>>& targets,
+                        std::vector<std::shared_ptr<AprilTagDetector>>& tagDetectors,
+                        std::string* error, bool stillImages = false);
 
 /// The synthetic camera's intrinsics as configured.
 CameraModel simCamera(const SimSourceConfig& sim);

@@ -3,10 +3,15 @@
 #pragma once
 
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <initializer_list>
+#include <optional>
 #include <set>
+#include <sstream>
 #include <string>
 #include <utility>
 
@@ -135,5 +140,38 @@ class TomlTableReader {
   std::string file_;
   std::set<std::string> known_;
 };
+
+/// Parses TOML `text` and hands its root to `read`, which returns the parsed value or throws
+/// TomlError (TomlTableReader::fail). Every failure (bad TOML, a refused key, anything toml11
+/// throws) becomes nullopt with *error saying where, `name` standing in for the file name.
+template <typename Read>
+auto parseTomlText(const std::string& text, const std::string& name, std::string* error, Read read)
+    -> std::optional<decltype(read(std::declval<const toml::value&>()))> {
+  try {
+    std::istringstream in(text);
+    const toml::value root = toml::parse(in, name);
+    return read(root);
+  } catch (const TomlError& e) {
+    if (error) *error = e.message;
+  } catch (const toml::syntax_error& e) {
+    if (error) *error = fmt::format("{}: not valid TOML:\n{}", name, e.what());
+  } catch (const std::exception& e) {
+    if (error) *error = fmt::format("{}: {}", name, e.what());
+  }
+  return std::nullopt;
+}
+
+/// The whole of a file; false with *error "PATH: cannot open: why".
+inline bool readTextFile(const std::string& path, std::string* text, std::string* error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    if (error) *error = fmt::format("{}: cannot open: {}", path, std::strerror(errno));
+    return false;
+  }
+  std::ostringstream all;
+  all << in.rdbuf();
+  *text = all.str();
+  return true;
+}
 
 }  // namespace edgetrack

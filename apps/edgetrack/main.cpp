@@ -11,6 +11,7 @@ namespace edgetrack {
 CommandRunner addSweepCommand(CLI::App& app);        // sweep_command.cpp
 CommandRunner addCalibrateCommand(CLI::App& app);    // calibrate_command.cpp
 CommandRunner addListCamerasCommand(CLI::App& app);  // list_cameras_command.cpp
+CommandRunner addPrintTagsCommand(CLI::App& app);    // print_tags_command.cpp
 }  // namespace edgetrack
 
 int main(int argc, char** argv) {
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   add(addSpyCommand);
   add(addLog2CsvCommand);
   add(addListCamerasCommand);
+  add(addPrintTagsCommand);
   CLI11_PARSE(app, argc, argv);
   for (auto& [sub, run] : runners) {
     if (sub->parsed()) return run();

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // edgetrack pose: the prototype's "submit a picture, get a pose" as a command over image files.
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -10,17 +12,22 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "apps/common/config.h"
 #include "apps/common/exit_codes.h"
+#include "apps/common/setup.h"
 #include "apps/edgetrack/commands.h"
 #include "tracker/board.h"
 #include "tracker/camera_file.h"
 #include "tracker/checkerboard_tracker.h"
+#include "tracker/tracker.h"
 
 namespace edgetrack {
 namespace {
 
 struct PoseOptions {
   std::string cameraPath;
+  std::string configPath;
+  std::vector<std::string> tags;  // FAMILY:ID:SIZE_M
   std::string board = "9x6:0.005";
   double maxReprojectionPx = 1.0;
   std::vector<std::string> images;
@@ -59,27 +66,106 @@ void reportUnusable(const std::string& path, const std::string& why) {
   printLine({{"image", path}, {"found", false}, {"error", why}});
 }
 
+const char* kindName(TargetKind kind) {
+  switch (kind) {
+    case TargetKind::kCheckerboard:
+      return "checkerboard";
+    case TargetKind::kAprilTag:
+      return "apriltag";
+    case TargetKind::kTagBundle:
+      return "tag_bundle";
+  }
+  return "unknown";
+}
+
+// The targets to look for: a daemon configuration's, --tag's, or the one --board.
+bool targetsOf(const PoseOptions& o, DaemonConfig& config, std::string* error) {
+  if (!o.configPath.empty()) {
+    auto loaded = loadConfig(o.configPath, error);
+    if (!loaded) return false;
+    config = std::move(*loaded);
+    return true;
+  }
+  config.path = "edgetrack pose";
+  if (o.tags.empty()) {
+    const auto board = BoardSpec::parse(o.board, error);
+    if (!board) {
+      *error = fmt::format("--board {}: {}", o.board, *error);
+      return false;
+    }
+    TargetConfig t;
+    t.innerCornersX = board->innerCornersX;
+    t.innerCornersY = board->innerCornersY;
+    t.squareSizeM = board->squareSizeM;
+    config.targets.push_back(t);
+    return true;
+  }
+  for (const std::string& spec : o.tags) {
+    // FAMILY:ID:SIZE_M, the target id being the tag id.
+    const auto c1 = spec.find(':');
+    const auto c2 = c1 == std::string::npos ? c1 : spec.find(':', c1 + 1);
+    TargetConfig t;
+    t.kind = "apriltag";
+    const auto family =
+        c2 == std::string::npos ? std::nullopt : tagFamilyFromName(spec.substr(0, c1));
+    char* end = nullptr;
+    if (family) {
+      t.family = *family;
+      t.tagId = static_cast<int>(std::strtol(spec.c_str() + c1 + 1, &end, 10));
+    }
+    if (!family || end != spec.c_str() + c2 || t.tagId < 0 ||
+        t.tagId >= tagFamilyIdCount(t.family)) {
+      *error = fmt::format("--tag {}: give FAMILY:ID:SIZE_M, e.g. tag36h11:0:0.05", spec);
+      return false;
+    }
+    t.tagSizeM = std::strtod(spec.c_str() + c2 + 1, &end);
+    if (*end != '\0' || !(t.tagSizeM > 0)) {
+      *error = fmt::format("--tag {}: the size must be metres > 0", spec);
+      return false;
+    }
+    t.id = static_cast<uint16_t>(t.tagId);
+    t.paperM = t.tagSizeM * tagFamilyPrintedRatio(t.family);
+    config.targets.push_back(t);
+  }
+  return true;
+}
+
 int runPose(const PoseOptions& o) {
   std::string error;
-  const auto camera = loadCameraFile(o.cameraPath, &error);
+  DaemonConfig config;
+  if (!targetsOf(o, config, &error)) {
+    std::fprintf(stderr, "edgetrack pose: %s\n", error.c_str());
+    return o.configPath.empty() ? kExitUsage : kExitConfig;
+  }
+  // --camera, else the configuration's calibration, else (sim) its exact synthetic camera.
+  std::string cameraPath = o.cameraPath.empty() ? config.calibrationPath : o.cameraPath;
+  std::optional<CameraModel> camera;
+  if (!cameraPath.empty()) {
+    camera = loadCameraFile(cameraPath, &error);
+  } else if (!o.configPath.empty() && config.source == SourceKind::kSim) {
+    camera = simCamera(config.sim);
+  } else {
+    error = "--camera FILE is required (or --config with a calibration)";
+  }
   if (!camera) {
     std::fprintf(stderr, "edgetrack pose: %s\n", error.c_str());
     return kExitConfig;
   }
-  const auto board = BoardSpec::parse(o.board, &error);
-  if (!board) {
-    std::fprintf(stderr, "edgetrack pose: --board %s: %s\n", o.board.c_str(), error.c_str());
-    return kExitUsage;
+  config.maxReprojectionPx = o.maxReprojectionPx;
+  std::vector<std::unique_ptr<TargetTracker>> targets;
+  std::vector<std::shared_ptr<AprilTagDetector>> detectors;
+  std::unique_ptr<Tracker> tracker;
+  if (makeTargetTrackers(config, targets, detectors, &error, /*stillImages=*/true)) {
+    tracker = Tracker::create(*camera, std::move(targets), &error);
   }
-  CheckerboardOptions options;
-  options.maxReprojectionErrorPx = o.maxReprojectionPx;
-  auto tracker = CheckerboardTracker::create(0, *board, options, &error);
   if (!tracker) {
     std::fprintf(stderr, "edgetrack pose: %s\n", error.c_str());
     return kExitUsage;
   }
+  const bool several = config.targets.size() > 1 || config.targets[0].kind != "checkerboard";
 
   int exitCode = kExitOk;
+  TrackResult result;
   for (const std::string& path : o.images) {
     std::string readError;
     const cv::Mat gray = readGray(path, &readError);
@@ -95,21 +181,40 @@ int runPose(const PoseOptions& o) {
       exitCode = kExitDataError;
       continue;
     }
-    TargetObservation obs;
-    tracker->process(gray, *camera, obs);
-    if (!obs.found) {
-      printLine({{"image", path}, {"found", false}});
-      continue;
+    FrameView view;
+    view.data = gray.data;
+    view.width = gray.cols;
+    view.height = gray.rows;
+    view.strideBytes = static_cast<int>(gray.step[0]);
+    view.sizeBytes = gray.step[0] * static_cast<std::size_t>(gray.rows);
+    view.format = PixelFormat::kGray8;
+    tracker->reset();  // unrelated pictures: nothing carries over
+    tracker->process(view, result);
+    for (uint32_t i = 0; i < result.count; ++i) {
+      const TargetObservation& obs = result.targets[i];
+      nlohmann::json line = {{"image", path}};
+      if (several) {
+        line["target_id"] = obs.targetId;
+        line["kind"] = kindName(obs.kind);
+      }
+      line["found"] = obs.found;
+      if (!obs.found) {
+        printLine(line);
+        continue;
+      }
+      const Eigen::Quaterniond q = obs.pose.orientation.normalized();
+      const double sign = q.w() < 0 ? -1.0 : 1.0;  // one hemisphere, w >= 0
+      const Eigen::Vector3d& p = obs.pose.positionM;
+      line["position_m"] = {p.x(), p.y(), p.z()};
+      line["orientation_wxyz"] = {sign * q.w(), sign * q.x(), sign * q.y(), sign * q.z()};
+      line["reprojection_px"] = obs.reprojectionErrorPx;
+      line["corners"] = obs.cornerCount;
+      if (obs.kind != TargetKind::kCheckerboard) {
+        line["tag_ids"] = std::vector<int>(obs.tagIds.begin(), obs.tagIds.begin() + obs.tagCount);
+        line["ambiguity"] = obs.ambiguity;
+      }
+      printLine(line);
     }
-    const Eigen::Quaterniond q = obs.pose.orientation.normalized();
-    const double sign = q.w() < 0 ? -1.0 : 1.0;  // one hemisphere, w >= 0
-    const Eigen::Vector3d& p = obs.pose.positionM;
-    printLine({{"image", path},
-               {"found", true},
-               {"position_m", {p.x(), p.y(), p.z()}},
-               {"orientation_wxyz", {sign * q.w(), sign * q.x(), sign * q.y(), sign * q.z()}},
-               {"reprojection_px", obs.reprojectionErrorPx},
-               {"corners", obs.cornerCount}});
   }
   std::fflush(stdout);
   return exitCode;
@@ -120,9 +225,15 @@ int runPose(const PoseOptions& o) {
 CommandRunner addPoseCommand(CLI::App& app) {
   auto options = std::make_shared<PoseOptions>();
   CLI::App* sub = app.add_subcommand(
-      "pose", "print the pose of a checkerboard in each image, one JSON object per line");
-  sub->add_option("--camera", options->cameraPath, "camera calibration YAML (OpenCV's format)")
-      ->required();
+      "pose",
+      "print the pose of each target (a checkerboard by default) in each image, one JSON object "
+      "per line");
+  sub->add_option("--camera", options->cameraPath,
+                  "camera calibration YAML (OpenCV's format); default: --config's");
+  sub->add_option(
+      "--config", options->configPath,
+      "a daemon configuration: look for all its targets (boards, tags, tagged objects)");
+  sub->add_option("--tag", options->tags, "an AprilTag to look for, FAMILY:ID:SIZE_M (repeatable)");
   sub->add_option("--board", options->board, "inner corners and square size: COLSxROWS:METRES")
       ->capture_default_str();
   sub->add_option("--max-reprojection-px", options->maxReprojectionPx,

@@ -5,6 +5,7 @@
 #include <sys/signalfd.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
@@ -107,8 +108,30 @@ bool applyRealtimeSettings(const DaemonConfig& config) {
   return ok;
 }
 
+// Tags seen whose id no target is configured for: each is logged once, with the fix.
+void logUnconfiguredTags(Session& s) {
+  for (const auto& detector : s.tagDetectors()) {
+    std::array<int, 16> ids{};
+    const int n = detector->takeNewUnconfiguredIds(ids.data(), static_cast<int>(ids.size()));
+    for (int i = 0; i < n; ++i) {
+      spdlog::warn(
+          "{} id {} is in view but no target has it, so it is not posed (add a [[target]] "
+          "with kind = \"apriltag\", tag_id = {} and its size_m)",
+          tagFamilyName(detector->options().family), ids[static_cast<std::size_t>(i)],
+          ids[static_cast<std::size_t>(i)]);
+    }
+  }
+}
+
 void logRunning(Session& s) {
   const DaemonConfig& c = s.config();
+  for (const auto& detector : s.tagDetectors()) {
+    if (detector->options().family == TagFamily::kTag16h5) {
+      spdlog::warn(
+          "tag16h5 has a minimum Hamming distance of 5: expect false detections in "
+          "clutter; prefer tag36h11 (or raise [apriltag] min_decision_margin)");
+    }
+  }
   const SourceInfo info = s.source().info();
   spdlog::info("running: source {} {}x{} {} at {} fps, {} target(s), LCM {}, channels {} {} {}",
                s.source().describe(), info.width, info.height, pixelFormatName(info.format),
@@ -141,7 +164,8 @@ int reload(const Options& options, SystemdNotifier& notifier, std::unique_ptr<Se
   if (config) parts = buildPipelineParts(*config, &error);
   if (!config || !parts) {
     spdlog::error("reload refused, the running configuration stays in use: {}", error);
-    notifier.ready(session->statusLine(monotonicUtime()) + "; last reload refused (see log)");
+    session->setStatusNote("last reload refused (see log)");
+    notifier.ready(session->statusLine(monotonicUtime()));
     return 0;
   }
   const DaemonConfig previous = session->config();
@@ -165,6 +189,8 @@ int reload(const Options& options, SystemdNotifier& notifier, std::unique_ptr<Se
       notifier.stopping(fmt::format("ERROR: {}", error));
       return exitCode == kExitOk ? kExitRuntime : exitCode;
     }
+    session->setStatusNote(
+        "last reload could not start, previous configuration restored (see log)");
   } else {
     setLogLevel(options, *config);
     spdlog::info("reloaded {}", options.configPath);
@@ -239,6 +265,7 @@ int runDaemon(const Options& options, const DaemonConfig& initial, const SignalF
     pipeline.publishStatusIfDue(now);
     if (now >= nextStatusLineUtime + static_cast<int64_t>(session->config().statusPeriodS * 1e6)) {
       notifier.status(session->statusLine(now));
+      logUnconfiguredTags(*session);
       nextStatusLineUtime = now;
     }
   }

@@ -64,9 +64,11 @@ std::string Session::statusLine(int64_t nowUtime) {
   lastLineFrames_ = frames;
   lastLinePoses_ = poses;
   return fmt::format(
-      "{}: {:.1f} frames/s, {:.1f} poses/s, {} frames, {} dropped, {} errored ({}, {} target{})",
+      "{}: {:.1f} frames/s, {:.1f} poses/s, {} frames, {} dropped, {} errored ({}, {} "
+      "target{}){}{}",
       stateName(pipeline_->state()), frameRate, poseRate, frames, c.dropped, c.errored,
-      parts_->source->describe(), config_.targets.size(), config_.targets.size() == 1 ? "" : "s");
+      parts_->source->describe(), config_.targets.size(), config_.targets.size() == 1 ? "" : "s",
+      statusNote_.empty() ? "" : "; ", statusNote_);
 }
 
 }  // namespace edgetrack

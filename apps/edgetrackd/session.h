@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "apps/common/config.h"
 #include "apps/common/pipeline.h"
@@ -35,10 +37,17 @@ class Session {
   FrameSource& source() { return *parts_->source; }
   /// The camera supervisor of real cameras; nullptr for the synthetic source.
   SupervisedSource* supervisor() { return parts_->supervisor; }
+  /// The AprilTag detectors of this configuration (one per family in use; empty without tags).
+  const std::vector<std::shared_ptr<AprilTagDetector>>& tagDetectors() const {
+    return parts_->tagDetectors;
+  }
 
   /// The one-line STATUS= text for systemd, e.g. "RUNNING: 30.0 frames/s, 30.0 poses/s, 0
   /// dropped, 0 errored (sim, 1 target)". Rates cover the time since the previous call.
   std::string statusLine(int64_t nowUtime);
+  /// Appended to every statusLine() of this session (e.g. that the last reload was refused), so
+  /// the periodic STATUS= updates do not hide it; empty: nothing.
+  void setStatusNote(std::string note) { statusNote_ = std::move(note); }
 
  private:
   explicit Session(const DaemonConfig& config) : config_(config) {}
@@ -52,6 +61,7 @@ class Session {
   int64_t lastLineUtime_ = 0;
   uint64_t lastLineFrames_ = 0;
   uint64_t lastLinePoses_ = 0;
+  std::string statusNote_;
 };
 
 }  // namespace edgetrack

@@ -2,6 +2,9 @@
 // Tests of the daemon's configuration parser: defaults, and a clear message for every bad input.
 #include "apps/common/config.h"
 
+#include <filesystem>
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 namespace edgetrack {
@@ -260,6 +263,102 @@ TEST(ConfigLibcameraTest, ReadsItsTableAndRefusesUnknownKeys) {
       "[source]\nkind = \"libcamera\"\n[source.libcamera]\ncamera = \"x\"\n[[target]]\nid = 1\n");
   EXPECT_NE(e.find("source.libcamera.camera"), std::string::npos) << e;
   EXPECT_NE(e.find("camera_id"), std::string::npos) << e;
+}
+
+constexpr const char* kSource = "[source]\nkind = \"sim\"\n";
+
+TEST(ConfigTest, AprilTagRangeBecomesOneTargetPerId) {
+  std::string error;
+  const auto dut_ = parseConfig(std::string(kSource) + R"(
+[[target]]
+id = 1
+[[target]]
+id = 10
+kind = "apriltag"
+tag_ids = [3, 5]
+size_m = 0.05
+[[target]]
+id = 20
+kind = "apriltag"
+family = "tag25h9"
+tag_id = 3
+size_m = 0.02
+paper_m = 0.03
+[apriltag]
+decimate = 1.5
+detect_budget_ms = 25
+)",
+                                "t.toml", &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  ASSERT_EQ(dut_->targets.size(), 5u);
+  for (int k = 0; k < 3; ++k) {
+    const TargetConfig& t = dut_->targets[1 + k];
+    EXPECT_EQ(t.id, 10 + k);
+    EXPECT_EQ(t.kind, "apriltag");
+    EXPECT_EQ(t.tagId, 3 + k);
+    EXPECT_EQ(t.family, TagFamily::kTag36h11);
+    EXPECT_DOUBLE_EQ(t.tagSizeM, 0.05);
+    EXPECT_DOUBLE_EQ(t.paperM, 0.0625);  // the family's white border by default
+  }
+  EXPECT_EQ(dut_->targets[4].family, TagFamily::kTag25h9);
+  EXPECT_DOUBLE_EQ(dut_->targets[4].paperM, 0.03);
+  EXPECT_DOUBLE_EQ(dut_->apriltag.decimate, 1.5);
+  EXPECT_DOUBLE_EQ(dut_->apriltag.detectBudgetMs, 25);
+  // The effective configuration lists every expanded target and reads back the same.
+  const auto back = parseConfig(formatConfig(*dut_), "b.toml", &error);
+  ASSERT_TRUE(back.has_value()) << error << "\n" << formatConfig(*dut_);
+  ASSERT_EQ(back->targets.size(), 5u);
+  EXPECT_EQ(back->targets[3].tagId, 5);
+  EXPECT_EQ(back->targets[4].family, TagFamily::kTag25h9);
+  EXPECT_DOUBLE_EQ(back->apriltag.decimate, 1.5);
+}
+
+TEST(ConfigTest, BadAprilTagTargetsAreRefused) {
+  const std::string tag = std::string(kSource) + "[[target]]\nid = 2\nkind = \"apriltag\"\n";
+  EXPECT_NE(errorOf(tag + "size_m = 0.05\n").find("tag_id"), std::string::npos);
+  EXPECT_NE(errorOf(tag + "tag_id = 1\n").find("target[0].size_m"), std::string::npos);
+  EXPECT_NE(errorOf(tag + "tag_id = 587\nsize_m = 0.05\n").find("target[0].tag_id"),
+            std::string::npos);
+  EXPECT_NE(errorOf(tag + "tag_ids = [5, 2]\nsize_m = 0.05\n").find("first <= last"),
+            std::string::npos);
+  // A board's key on a tag is a mistake, not a default.
+  EXPECT_NE(errorOf(tag + "tag_id = 1\nsize_m = 0.05\nsquare_size_m = 0.01\n").find("unknown key"),
+            std::string::npos);
+  // The same tag twice would publish one detection as two targets.
+  const std::string twice = errorOf(tag +
+                                    "tag_id = 1\nsize_m = 0.05\n[[target]]\nid = 3\n"
+                                    "kind = \"apriltag\"\ntag_ids = [0, 2]\nsize_m = 0.03\n");
+  EXPECT_NE(twice.find("already target 2"), std::string::npos) << twice;
+  // A range counts one target per id against the 16.
+  EXPECT_NE(errorOf(tag + "tag_ids = [0, 16]\nsize_m = 0.05\n").find("at most 16"),
+            std::string::npos);
+  EXPECT_NE(errorOf(tag + "tag_id = 1\nsize_m = 0.05\n[apriltag]\nmax_hamming = 3\n")
+                .find("apriltag.max_hamming"),
+            std::string::npos);
+}
+
+TEST(ConfigTest, TagBundleReadsItsLayoutRelativeToTheConfig) {
+  const auto dir = std::filesystem::temp_directory_path() / "edgetrack_config_test_bundle";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "cube.toml")
+      << "name = \"cube50\"\n[cube]\nedge_m = 0.05\ntag_size_m = 0.04\n";
+  std::ofstream(dir / "bad.toml") << "name = \"bad\"\n[cube]\nedge_m = 0.05\n";
+  const std::string bundle = std::string(kSource) + "[[target]]\nid = 7\nkind = \"tag_bundle\"\n";
+  std::string error;
+  const auto dut_ =
+      parseConfig(bundle + "layout = \"cube.toml\"\n", (dir / "d.toml").string(), &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->targets[0].layout.name, "cube50");
+  EXPECT_EQ(dut_->targets[0].layout.tags.size(), 6u);
+  EXPECT_EQ(dut_->targets[0].layoutPath, (dir / "cube.toml").string());
+  // The layout's own error comes through with the layout file's line.
+  EXPECT_FALSE(parseConfig(bundle + "layout = \"bad.toml\"\n", (dir / "d.toml").string(), &error));
+  EXPECT_NE(error.find("bad.toml"), std::string::npos) << error;
+  EXPECT_NE(error.find("tag_size_m"), std::string::npos) << error;
+  EXPECT_FALSE(parseConfig(bundle + "layout = \"none.toml\"\n", (dir / "d.toml").string(), &error));
+  EXPECT_NE(error.find("cannot open"), std::string::npos) << error;
+  EXPECT_NE(errorOf(bundle).find("layout"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
