@@ -1,7 +1,10 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: Apache-2.0
-# Plots an `edgetrack sweep` folder (summary.csv): error per axis against the swept variable, and
-# the detection rate. Usage: plot_sweep.py SWEEP_DIR [OUT_DIR]; writes PNG files.
+# Plots an `edgetrack sweep` folder (summary.csv, samples.csv): error per axis against the swept
+# variable and the detection rate; for tags the ambiguity and the total angular error (where a
+# flip to the other IPPE solution would show); for sequences (cube-turn) the error frame by frame
+# with the lost frames; for empty frames (tag-false) the false detections. Usage:
+# plot_sweep.py SWEEP_DIR [OUT_DIR]; writes PNG files.
 import csv
 import os
 import sys
@@ -22,6 +25,105 @@ def err(r, key):
     return float(r[key]) if int(r["found"]) - int(r["flipped"]) > 0 else float("nan")
 
 
+def num(r, key, default=0.0):
+    v = r.get(key, "")
+    return float(v) if v not in ("", None) else default
+
+
+def plot_sequences(src, out, title, written):
+    # Sequences: samples sharing a lane, in order; one figure per swept axis.
+    path = os.path.join(src, "samples.csv")
+    if not os.path.exists(path):
+        return
+    rows = load(path)
+    lanes = {}
+    for r in rows:
+        if "lane" in r and r["lane"] != "":
+            lanes.setdefault(r["lane"], []).append(r)
+    seqs = [v for v in lanes.values() if len(v) > 1]
+    if not seqs:
+        return
+    for seq in seqs:
+        axis = seq[0]["varied"]
+        x = [float(r["value"]) for r in seq]
+        fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+        found = [r["found"] == "1" for r in seq]
+        pos = [num(r, "err_pos_mm", float("nan")) if f else float("nan")
+               for r, f in zip(seq, found)]
+        ang = [num(r, "err_angle_deg", float("nan")) if f else float("nan")
+               for r, f in zip(seq, found)]
+        ax1.plot(x, pos, "-", color="tab:blue", label="|position error|")
+        ax1.set_ylabel("position error (mm)")
+        ax1.grid(True, alpha=0.3)
+        ax2.plot(x, ang, "-", color="tab:orange", label="orientation error")
+        if tags:
+            # The other IPPE solution of a tag would show here as an error of about twice the
+            # tilt: the total angle of the worst sample at each point.
+            ax2.plot(x, [err(r, "max_angle_deg") for r in pts], "-", color="black", lw=1,
+                     label="max total angle")
+        ax2.set_ylabel("angular error (deg)")
+        ax2.grid(True, alpha=0.3)
+        lost = [xx for xx, f in zip(x, found) if not f]
+        for ax in (ax1, ax2):
+            for xx in lost:
+                ax.axvline(xx, color="tab:red", alpha=0.4, lw=1)
+        ax3.plot(x, [num(r, "tag_count") for r in seq], "-", color="black", label="tags used")
+        ax3.plot(x, [2 + 0.8 * num(r, "tracked") for r in seq], ".", ms=2, color="tab:green",
+                 label="tracked (2.8) / full detection (2.0)")
+        ax3.set_ylabel("tags")
+        ax3.set_xlabel(f"{axis} (deg)")
+        ax3.grid(True, alpha=0.3)
+        ax3.legend(fontsize=8)
+        if tags:
+            ax3.set_xlabel("")
+            ax4.plot(x, [num(r, "mean_ambiguity") for r in pts], "-o", ms=3, color="tab:brown",
+                     label="ambiguity, mean")
+            ax4.plot(x, [num(r, "max_ambiguity") for r in pts], ":", color="tab:brown",
+                     label="ambiguity, max")
+            n = [max(1, int(r["found"])) for r in pts]
+            ax4.plot(x, [int(num(r, "ambiguous")) / k for r, k in zip(pts, n)], "-",
+                     color="tab:red", label="flagged ambiguous (fraction)")
+            ax4.set_ylabel("ambiguity (0..1)")
+            ax4.set_ylim(-0.05, 1.05)
+            ax4.set_xlabel(f"{axis} ({unit})")
+            ax4.grid(True, alpha=0.3)
+            ax4.legend(fontsize=8)
+        fig.suptitle(f"{title}: sequence over {axis}, lane {seq[0]['lane']} "
+                     f"({len(lost)} lost of {len(seq)}, red lines)")
+        fig.tight_layout()
+        name = os.path.join(out, f"{title}-sequence-{axis}-{seq[0]['lane']}.png")
+        fig.savefig(name, dpi=72)
+        plt.close(fig)
+        written.append(name)
+
+
+def plot_empty(rows, out, title, written):
+    pts = [r for r in rows if r["axis"] == "empty"]
+    if not pts:
+        return
+    names = {0: "blank", 1: "noise", 2: "clutter"}
+    labels = [names.get(int(float(r["value"])), r["value"]) for r in pts]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    xs = range(len(pts))
+    width = 0.2
+    series = (("false_posed_0", "first family, posed"), ("false_raw_0", "first family, raw"),
+              ("false_posed_1", "second family, posed"), ("false_raw_1", "second family, raw"))
+    for k, (key, label) in enumerate(series):
+        ax.bar([x + (k - 1.5) * width for x in xs], [num(r, key) for r in pts], width,
+               label=label)
+    ax.set_xticks(list(xs))
+    ax.set_xticklabels([f"{lab} ({r['samples']} frames)" for lab, r in zip(labels, pts)])
+    ax.set_ylabel("false detections")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3, axis="y")
+    fig.suptitle(f"{title}: false detections on frames without a tag")
+    fig.tight_layout()
+    name = os.path.join(out, f"{title}-false.png")
+    fig.savefig(name, dpi=72)
+    plt.close(fig)
+    written.append(name)
+
+
 def main():
     if len(sys.argv) < 2:
         sys.exit("usage: plot_sweep.py SWEEP_DIR [OUT_DIR]")
@@ -37,9 +139,13 @@ def main():
         pts.sort(key=lambda r: float(r["value"]))
         x = [float(r["value"]) for r in pts]
         unit = "m" if axis == "distance" else "deg"
-        if axis in ("repeat", "random") or len(pts) < 2:
+        if axis in ("repeat", "random", "empty") or len(pts) < 2:
             continue
-        fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+        tags = any(num(r, "max_ambiguity") > 0 for r in pts)
+        if tags:
+            fig, (ax1, ax2, ax3, ax4) = plt.subplots(4, 1, figsize=(8, 12), sharex=True)
+        else:
+            fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
         for name, colour in (("x", "tab:red"), ("y", "tab:green"), ("z", "tab:blue")):
             ax1.plot(x, [err(r, f"rms_{name}_mm") for r in pts], "-o", ms=3, color=colour,
                      label=f"RMS {name}")
@@ -54,6 +160,11 @@ def main():
                      label=f"RMS {name}")
             ax2.plot(x, [err(r, f"max_{name}_deg") for r in pts], ":", color=colour,
                      label=f"max |{name}|")
+        if tags:
+            # The other IPPE solution of a tag would show here as an error of about twice the
+            # tilt: the total angle of the worst sample at each point.
+            ax2.plot(x, [err(r, "max_angle_deg") for r in pts], "-", color="black", lw=1,
+                     label="max total angle")
         ax2.set_ylabel("angular error (deg)")
         ax2.set_yscale("symlog", linthresh=1e-3)
         ax2.legend(ncol=3, fontsize=8)
@@ -68,12 +179,28 @@ def main():
         ax3.set_xlabel(f"{axis} ({unit})")
         ax3.grid(True, alpha=0.3)
         ax3.legend(fontsize=8)
+        if tags:
+            ax3.set_xlabel("")
+            ax4.plot(x, [num(r, "mean_ambiguity") for r in pts], "-o", ms=3, color="tab:brown",
+                     label="ambiguity, mean")
+            ax4.plot(x, [num(r, "max_ambiguity") for r in pts], ":", color="tab:brown",
+                     label="ambiguity, max")
+            n = [max(1, int(r["found"])) for r in pts]
+            ax4.plot(x, [int(num(r, "ambiguous")) / k for r, k in zip(pts, n)], "-",
+                     color="tab:red", label="flagged ambiguous (fraction)")
+            ax4.set_ylabel("ambiguity (0..1)")
+            ax4.set_ylim(-0.05, 1.05)
+            ax4.set_xlabel(f"{axis} ({unit})")
+            ax4.grid(True, alpha=0.3)
+            ax4.legend(fontsize=8)
         fig.suptitle(f"{title}: error against {axis}")
         fig.tight_layout()
         name = os.path.join(out, f"{title}-{axis}.png")
         fig.savefig(name, dpi=72)
         plt.close(fig)
         written.append(name)
+    plot_sequences(src, out, title, written)
+    plot_empty(rows, out, title, written)
     for name in written:
         print(f"wrote {name}")
 

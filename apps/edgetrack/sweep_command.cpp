@@ -83,7 +83,7 @@ int runSweepCommand(const SweepOptions& o) {
     for (const std::string& name : builtinPresetNames()) {
       std::string error;
       const auto p = builtinPreset(name, &error);
-      std::printf("%-14s %s\n", name.c_str(), p ? p->description.c_str() : error.c_str());
+      std::printf("%-16s %s\n", name.c_str(), p ? p->description.c_str() : error.c_str());
     }
     return kExitOk;
   }
@@ -133,7 +133,7 @@ int runSweepCommand(const SweepOptions& o) {
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const auto points = summarise(samples, results);
+  const auto points = summarise(samples, results, preset->targets.flipAngleDeg);
   const auto checks = checkTargets(*preset, samples, results, points);
   const std::filesystem::path dir(outDir);
   if (!writeSamplesCsv((dir / "samples.csv").string(), *preset, samples, results, &error) ||
@@ -141,10 +141,13 @@ int runSweepCommand(const SweepOptions& o) {
     std::fprintf(stderr, "edgetrack sweep: %s\n", error.c_str());
     return kExitRuntime;
   }
-  const std::string header = fmt::format(
-      "# {} ({} profile): {} samples in {:.1f} s with {} workers\n\n{}\n\n", preset->name,
-      preset->profile, samples.size(), seconds, o.jobs, preset->description);
-  const std::string table = formatSummary(points);
+  const std::string header =
+      fmt::format("# {} ({} profile): {} samples in {:.1f} s with {} workers{}\n\n{}\n\n",
+                  preset->name, preset->profile, samples.size(), seconds, o.jobs,
+                  preset->sequence ? " (continuous sequences: one tracker instance per sequence)"
+                                   : " (independent frames: the tracker reset before each)",
+                  preset->description);
+  const std::string table = formatSummary(*preset, points);
   const std::string targetText = formatChecks(checks);
   std::ofstream((dir / "summary.md").string()) << header << table << "\n" << targetText;
   std::ofstream((dir / "targets.txt").string()) << targetText;

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # The virtual test bed: presets (presets/*.toml compiled in), the parallel runner and the reports.
-set(testbed_presets repeat distance distance-far rotation rotation-wide calibration)
+set(testbed_presets repeat distance distance-far rotation rotation-wide calibration tag-distance
+                    tag-rotation cube-turn tag-false)
 set(preset_inc "")
 foreach(name ${testbed_presets})
   set(file ${PROJECT_SOURCE_DIR}/presets/${name}.toml)

@@ -57,10 +57,36 @@ SweepAxis axisFromName(Reader& r, const toml::value& v) {
   if (!v.is_string()) r.fail(v, "vary", "must be a string");
   const std::string& s = v.as_string();
   for (SweepAxis a : {SweepAxis::kRepeat, SweepAxis::kDistance, SweepAxis::kRoll, SweepAxis::kPitch,
-                      SweepAxis::kYaw, SweepAxis::kRandom}) {
+                      SweepAxis::kYaw, SweepAxis::kRandom, SweepAxis::kEmpty}) {
     if (s == sweepAxisName(a)) return a;
   }
-  r.fail(v, "vary", "must be one of repeat, distance, roll, pitch, yaw, random; got \"" + s + "\"");
+  r.fail(v, "vary",
+         "must be one of repeat, distance, roll, pitch, yaw, random, empty; got \"" + s + "\"");
+}
+
+TagFamily familyFromValue(Reader& r, const toml::value& v, const char* key) {
+  if (v.is_string()) {
+    if (const auto f = tagFamilyFromName(v.as_string().str)) return *f;
+  }
+  r.fail(v, key, "must be one of tag36h11, tagStandard41h12, tag25h9, tag16h5");
+}
+
+void readFamily(Reader& r, const char* key, TagFamily& out) {
+  if (const toml::value* v = r.find(key)) out = familyFromValue(r, *v, key);
+}
+
+void readAprilTag(Reader& r, AprilTagOptions& o) {
+  r.getDouble("decimate", o.decimate, 1, 16);
+  r.getDouble("blur_sigma", o.blurSigma, -10, 10);
+  r.getBool("refine_edges", o.refineEdges);
+  r.getDouble("sharpening", o.sharpening, 0, 10);
+  r.getInt("min_white_black_diff", o.minWhiteBlackDiff, 0, 255);
+  r.getDouble("min_decision_margin", o.minDecisionMargin, 0, 1000);
+  r.getInt("max_hamming", o.maxHamming, 0, 2);
+  r.getDouble("border_margin_px", o.borderMarginPx, 0, 1000);
+  r.getDouble("max_reprojection_error_px", o.maxReprojectionErrorPx, 0.001, 1000);
+  r.getBool("tracking_mode", o.trackingMode);
+  r.finish();
 }
 
 Preset readPreset(const toml::value& root, const std::string& file) {
@@ -75,7 +101,53 @@ Preset readPreset(const toml::value& root, const std::string& file) {
     p.profile = v->as_string();
   }
   p.realism = realismProfile(p.profile);
+  if (const toml::value* v = top.find("target")) {
+    bool ok = false;
+    for (TargetType t :
+         {TargetType::kBoard, TargetType::kTag, TargetType::kCube, TargetType::kNone}) {
+      if (v->is_string() && v->as_string() == targetTypeName(t)) {
+        p.target = t;
+        ok = true;
+      }
+    }
+    if (!ok) top.fail(*v, "target", "must be \"board\", \"tag\", \"cube\" or \"none\"");
+  }
   top.getString("board", p.boardText);
+  top.getBool("sequence", p.sequence);
+  if (const toml::value* v = top.find("false_families")) {
+    if (!v->is_array() || v->as_array().empty() || v->as_array().size() > 4) {
+      top.fail(*v, "false_families", "must be a list of 1 to 4 tag family names");
+    }
+    p.falseFamilies.clear();
+    for (const toml::value& f : v->as_array()) {
+      p.falseFamilies.push_back(familyFromValue(top, f, "false_families"));
+    }
+  }
+  if (const toml::value* v = top.find("tag")) {
+    Reader r(*v, "tag", file);
+    readFamily(r, "family", p.tag.family);
+    r.getInt("id", p.tag.tagId, 0, 100000);
+    r.getDouble("size_m", p.tag.sizeM, 0.001, 10);
+    r.getDouble("paper_m", p.tag.paperM, 0, 10);
+    r.finish();
+    if (p.tag.tagId >= tagFamilyIdCount(p.tag.family)) {
+      top.fail(*v, "tag",
+               fmt::format("id {} is not in {} (0..{})", p.tag.tagId, tagFamilyName(p.tag.family),
+                           tagFamilyIdCount(p.tag.family) - 1));
+    }
+  }
+  if (const toml::value* v = top.find("cube")) {
+    Reader r(*v, "cube", file);
+    readFamily(r, "family", p.cube.family);
+    r.getDouble("edge_m", p.cube.edgeM, 0.001, 10);
+    r.getDouble("tag_size_m", p.cube.tagSizeM, 0.001, 10);
+    r.getInt("first_id", p.cube.firstId, 0, 100000);
+    r.finish();
+  }
+  if (const toml::value* v = top.find("apriltag")) {
+    Reader r(*v, "apriltag", file);
+    readAprilTag(r, p.apriltag);
+  }
   top.getBool("fast_check", p.fastCheck);
   top.getDouble("solve_timeout_s", p.solveTimeoutS, 0.1, 3600);
   if (const toml::value* v = top.find("seed")) {
@@ -96,8 +168,9 @@ Preset readPreset(const toml::value& root, const std::string& file) {
     b.vary = axisFromName(r, *vary);
     const bool angle =
         b.vary == SweepAxis::kRoll || b.vary == SweepAxis::kPitch || b.vary == SweepAxis::kYaw;
-    const double lo = angle ? -180 : 0.01;
-    const double hi = angle ? 180 : 100;
+    // A cube is seen from every side: its turns may run through 360 degrees.
+    const double lo = angle ? -360 : 0.01;
+    const double hi = angle ? 360 : 100;
     r.getDouble("from", b.from, lo, hi);
     r.getDouble("to", b.to, lo, hi);
     r.getInt("steps", b.steps, 1, 1000000);
@@ -113,12 +186,27 @@ Preset readPreset(const toml::value& root, const std::string& file) {
     r.getArray("roll_range_deg", b.rollRangeDeg, -180, 180);
     r.getArray("pitch_range_deg", b.pitchRangeDeg, -89, 89);
     r.getArray("yaw_range_deg", b.yawRangeDeg, -89, 89);
+    if (const toml::value* v = r.find("scene")) {
+      if (!v->is_string() ||
+          (v->as_string() != "blank" && v->as_string() != "noise" && v->as_string() != "clutter")) {
+        r.fail(*v, "scene", "must be \"blank\", \"noise\" or \"clutter\"");
+      }
+      b.scene = v->as_string();
+    }
+    r.getDouble("noise_sigma", b.noiseSigma, 0, 64);
     if (b.vary == SweepAxis::kDistance && (b.from <= 0 || b.to <= 0)) {
       r.fail(s, "from", "distances must be > 0 (set from and to)");
     }
     if ((b.vary == SweepAxis::kPitch || b.vary == SweepAxis::kYaw) &&
-        (std::abs(b.from) > 89 || std::abs(b.to) > 89)) {
-      r.fail(s, "from", "pitch and yaw must lie within +-89 degrees");
+        (std::abs(b.from) > 89 || std::abs(b.to) > 89) && p.target != TargetType::kCube) {
+      r.fail(s, "from", "pitch and yaw must lie within +-89 degrees (only a cube turns further)");
+    }
+    if (angle && p.target != TargetType::kCube &&
+        (std::abs(b.from) > 180 || std::abs(b.to) > 180)) {
+      r.fail(s, "from", "angles must lie within +-180 degrees (only a cube turns further)");
+    }
+    if ((b.vary == SweepAxis::kEmpty) != (p.target == TargetType::kNone)) {
+      r.fail(s, "vary", "\"empty\" blocks go with target = \"none\", and only they do");
     }
     r.finish();
     p.blocks.push_back(b);
@@ -134,6 +222,13 @@ Preset readPreset(const toml::value& root, const std::string& file) {
     r.getDouble("min_detection_rate", x.minDetectionRate, 0, 1);
     r.getInt("max_flipped", x.maxFlipped, 0, 1000000000);
     r.getDouble("max_repeat_spread_mm", x.maxRepeatSpreadMm, 0, 1e6);
+    r.getDouble("max_rms_position_mm", x.maxRmsPositionMm, 0, 1e6);
+    r.getDouble("position_limit_distance_m", x.positionLimitDistanceM, 0, 1e6);
+    r.getDouble("max_error_mm", x.maxErrorMm, 0, 1e6);
+    r.getDouble("max_error_deg", x.maxErrorDeg, 0, 360);
+    r.getDouble("flip_angle_deg", x.flipAngleDeg, 0.1, 180);
+    r.getInt("max_lost", x.maxLost, 0, 1000000000);
+    r.getInt("max_false_detections", x.maxFalseDetections, 0, 1000000000);
     r.finish();
   }
   if (const toml::value* v = top.find("realism")) {
@@ -144,6 +239,16 @@ Preset readPreset(const toml::value& root, const std::string& file) {
   if (p.name.empty()) top.fail(root, "name", "is required");
   std::string error;
   if (!BoardSpec::parse(p.boardText, &error)) top.fail(root, "board", error);
+  p.apriltag.family = p.target == TargetType::kCube ? p.cube.family : p.tag.family;
+  if (const std::string e = p.apriltag.validate(); !e.empty()) top.fail(root, "apriltag", e);
+  if (p.target == TargetType::kCube) {
+    if (const std::string e = validateLayout(presetCubeLayout(p)); !e.empty()) {
+      top.fail(root, "cube", e);
+    }
+  }
+  if (p.target == TargetType::kTag) {
+    if (const char* e = aprilTagProblem(presetTagPattern(p))) top.fail(root, "tag", e);
+  }
   if (const std::string e = p.realism.sensor.validate(); !e.empty()) {
     top.fail(root, "realism", e);
   }
@@ -174,8 +279,40 @@ const char* sweepAxisName(SweepAxis axis) {
       return "yaw";
     case SweepAxis::kRandom:
       return "random";
+    case SweepAxis::kEmpty:
+      return "empty";
   }
   return "?";
+}
+
+const char* targetTypeName(TargetType type) {
+  switch (type) {
+    case TargetType::kBoard:
+      return "board";
+    case TargetType::kTag:
+      return "tag";
+    case TargetType::kCube:
+      return "cube";
+    case TargetType::kNone:
+      return "none";
+  }
+  return "?";
+}
+
+TagLayout presetCubeLayout(const Preset& preset) {
+  const CubeSpec& c = preset.cube;
+  return cubeLayout("cube", c.family, c.edgeM, c.tagSizeM, c.firstId);
+}
+
+AprilTagPattern presetTagPattern(const Preset& preset) {
+  AprilTagPattern t;
+  t.family = preset.tag.family;
+  t.tagId = preset.tag.tagId;
+  t.sizeM = preset.tag.sizeM;
+  // The family's printed square has one cell of white; a sheet usually has more.
+  t.paperM = preset.tag.paperM > 0 ? preset.tag.paperM
+                                   : 1.2 * tagFamilyPrintedRatio(preset.tag.family) * t.sizeM;
+  return t;
 }
 
 bool isProfileName(const std::string& profile) {
@@ -224,28 +361,15 @@ std::optional<Preset> builtinPreset(const std::string& name, std::string* error)
 }
 
 std::optional<Preset> loadPresetFile(const std::string& path, std::string* error) {
-  std::ifstream in(path);
-  if (!in) {
-    if (error != nullptr) *error = fmt::format("{}: cannot read the preset file", path);
-    return std::nullopt;
-  }
-  std::stringstream text;
-  text << in.rdbuf();
-  return parsePreset(text.str(), path, error);
+  std::string text;
+  if (!readTextFile(path, &text, error)) return std::nullopt;
+  return parsePreset(text, path, error);
 }
 
 std::optional<Preset> parsePreset(const std::string& text, const std::string& name,
                                   std::string* error) {
-  try {
-    std::istringstream in(text);
-    const toml::value root = toml::parse(in, name);
-    return readPreset(root, name);
-  } catch (const TomlError& e) {
-    if (error != nullptr) *error = e.message;
-  } catch (const std::exception& e) {
-    if (error != nullptr) *error = e.what();
-  }
-  return std::nullopt;
+  return parseTomlText(text, name, error,
+                       [&](const toml::value& root) { return readPreset(root, name); });
 }
 
 CameraModel presetCamera(const Preset& preset) {
@@ -256,15 +380,37 @@ CameraModel presetCamera(const Preset& preset) {
 
 std::vector<Sample> expandPreset(const Preset& preset, const CameraModel& camera,
                                  const BoardSpec& board) {
-  CheckerboardPattern pattern;
-  pattern.squaresX = board.innerCornersX + 1;
-  pattern.squaresY = board.innerCornersY + 1;
-  pattern.squareSizeM = board.squareSizeM;
-  pattern.marginM = board.squareSizeM;
-  const Eigen::Vector3d centre = checkerboardCentreM(pattern);
-  const double halfDiag =
-      0.5 * std::hypot(pattern.squaresX * board.squareSizeM + 2 * pattern.marginM,
-                       pattern.squaresY * board.squareSizeM + 2 * pattern.marginM);
+  // What must stay in view: the outline of the target (target frame) around its centre.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> outline;
+  if (preset.target == TargetType::kBoard) {
+    CheckerboardPattern pattern;
+    pattern.squaresX = board.innerCornersX + 1;
+    pattern.squaresY = board.innerCornersY + 1;
+    pattern.squareSizeM = board.squareSizeM;
+    pattern.marginM = board.squareSizeM;
+    centre = checkerboardCentreM(pattern);
+    const double x0 = -board.squareSizeM - pattern.marginM;
+    const double x1 = (pattern.squaresX - 1) * board.squareSizeM + pattern.marginM;
+    const double y1 = (pattern.squaresY - 1) * board.squareSizeM + pattern.marginM;
+    for (double x : {x0, x1}) {
+      for (double y : {x0, y1}) outline.emplace_back(x, y, 0);
+    }
+  } else if (preset.target == TargetType::kTag) {
+    const double h = presetTagPattern(preset).paperM / 2;
+    for (double x : {-h, h}) {
+      for (double y : {-h, h}) outline.emplace_back(x, y, 0);
+    }
+  } else {
+    const double h = preset.cube.edgeM / 2;
+    for (double x : {-h, h}) {
+      for (double y : {-h, h}) {
+        for (double z : {-h, h}) outline.emplace_back(x, y, z);
+      }
+    }
+  }
+  double halfDiag = 0;
+  for (const Eigen::Vector3d& p : outline) halfDiag = std::max(halfDiag, (p - centre).norm());
   std::vector<Sample> out;
   // How far from the image border the board's centre must stay for the whole board to be seen;
   // the near side of a tilted board grows with perspective. Distortion pulls points inwards.
@@ -285,20 +431,14 @@ std::vector<Sample> expandPreset(const Preset& preset, const CameraModel& camera
                        double& vlo, double& vhi) {
     const Eigen::Quaterniond q =
         orientationFromRollPitchYaw({roll * kDeg, pitch * kDeg, yaw * kDeg});
-    const double x0 = -board.squareSizeM - pattern.marginM;
-    const double y0 = x0;
-    const double x1 = (pattern.squaresX - 1) * board.squareSizeM + pattern.marginM;
-    const double y1 = (pattern.squaresY - 1) * board.squareSizeM + pattern.marginM;
     const auto inside = [&](double u, double v) {
       const Eigen::Vector3d c((u - camera.cx) / camera.fx * d, (v - camera.cy) / camera.fy * d, d);
-      for (double x : {x0, x1}) {
-        for (double y : {y0, y1}) {
-          const Eigen::Vector3d p = q * (Eigen::Vector3d(x, y, 0) - centre) + c;
-          if (!(p.z() > 0)) return false;
-          const double pu = camera.fx * p.x() / p.z() + camera.cx;
-          const double pv = camera.fy * p.y() / p.z() + camera.cy;
-          if (pu < 4 || pv < 4 || pu > camera.width - 5 || pv > camera.height - 5) return false;
-        }
+      for (const Eigen::Vector3d& o : outline) {
+        const Eigen::Vector3d p = q * (o - centre) + c;
+        if (!(p.z() > 0)) return false;
+        const double pu = camera.fx * p.x() / p.z() + camera.cx;
+        const double pv = camera.fy * p.y() / p.z() + camera.cy;
+        if (pu < 4 || pv < 4 || pu > camera.width - 5 || pv > camera.height - 5) return false;
       }
       return true;
     };
@@ -333,9 +473,56 @@ std::vector<Sample> expandPreset(const Preset& preset, const CameraModel& camera
     s.motionBlurAngleDeg = r.motionBlurRandomAngle ? 180.0 * unit(mix(s.seed ^ 0xabcdefull))
                                                    : r.sensor.motionBlurAngleDeg;
     s.clutterSeed = static_cast<uint32_t>(mix(s.seed ^ 0x5151ull) % (1u << 24));
+    s.greyLevel = 0.1 + 0.8 * unit(mix(s.seed ^ 0x6161ull));
+    s.lane = static_cast<uint32_t>(out.size());
+    s.laneStart = true;
     out.push_back(s);
   };
   for (const SweepBlock& b : preset.blocks) {
+    if (b.vary == SweepAxis::kEmpty) {
+      // No target; the value names the scene so that each kind is one point of the summary.
+      const double value = b.scene == "blank" ? 0 : b.scene == "noise" ? 1 : 2;
+      for (int k = 0; k < b.steps; ++k) add(b.vary, value, 0, 0, 0, 0, camera.cx, camera.cy);
+      continue;
+    }
+    if (preset.sequence && b.vary != SweepAxis::kRandom) {
+      // One continuous sequence per screen position: the position is the outer loop.
+      double ulo = camera.cx, uhi = camera.cx, vlo = camera.cy, vhi = camera.cy;
+      double tilt = 0;
+      for (int k = 0; k < b.steps; ++k) {
+        const double value = b.steps == 1 ? b.from : b.from + (b.to - b.from) * k / (b.steps - 1);
+        if (b.vary == SweepAxis::kPitch || b.vary == SweepAxis::kYaw) {
+          tilt = std::max(tilt, std::min(89.0, std::abs(value)));
+        }
+      }
+      tilt = std::max({tilt, std::abs(b.pitchDeg), std::abs(b.yawDeg)});
+      range(b.distanceM, tilt, true, ulo, uhi);
+      range(b.distanceM, tilt, false, vlo, vhi);
+      for (int j = 0; j < b.positionsY; ++j) {
+        for (int i = 0; i < b.positionsX; ++i) {
+          const double u =
+              b.positionsX == 1 ? camera.cx : ulo + (uhi - ulo) * i / (b.positionsX - 1);
+          const double v =
+              b.positionsY == 1 ? camera.cy : vlo + (vhi - vlo) * j / (b.positionsY - 1);
+          const auto lane = static_cast<uint32_t>(out.size());  // its first sample's index
+          for (int k = 0; k < b.steps; ++k) {
+            const double value =
+                b.vary == SweepAxis::kRepeat
+                    ? k
+                    : (b.steps == 1 ? b.from : b.from + (b.to - b.from) * k / (b.steps - 1));
+            double d = b.distanceM, roll = b.rollDeg, pitch = b.pitchDeg, yaw = b.yawDeg;
+            if (b.vary == SweepAxis::kDistance) d = value;
+            if (b.vary == SweepAxis::kRoll) roll = value;
+            if (b.vary == SweepAxis::kPitch) pitch = value;
+            if (b.vary == SweepAxis::kYaw) yaw = value;
+            add(b.vary, value, d, roll, pitch, yaw, u, v);
+            out.back().lane = lane;
+            out.back().laneStart = k == 0;
+          }
+        }
+      }
+      continue;
+    }
     if (b.vary == SweepAxis::kRandom) {
       uint64_t h = mix(preset.seed ^ 0x7777ull);
       const auto draw = [&](const std::array<double, 2>& r) {

@@ -11,13 +11,18 @@
 
 #include "common/camera_model.h"
 #include "common/pose.h"
+#include "common/tag_layout.h"
+#include "sim_source/renderer.h"
 #include "sim_source/sensor_model.h"
+#include "tracker/apriltag.h"
 #include "tracker/board.h"
 
 namespace edgetrack::testbed {
 
 /// The variable one block of a preset sweeps. kRandom draws every pose variable from its range.
-enum class SweepAxis : uint8_t { kRepeat, kDistance, kRoll, kPitch, kYaw, kRandom };
+/// kEmpty: `steps` frames with no target at all (SweepBlock::scene says what they show), for
+/// counting false detections.
+enum class SweepAxis : uint8_t { kRepeat, kDistance, kRoll, kPitch, kYaw, kRandom, kEmpty };
 const char* sweepAxisName(SweepAxis axis);
 
 /// One block of samples: `steps` values of `vary` from `from` to `to` (metres for distance,
@@ -39,6 +44,35 @@ struct SweepBlock {
   std::array<double, 2> rollRangeDeg{0, 0};
   std::array<double, 2> pitchRangeDeg{0, 0};
   std::array<double, 2> yawRangeDeg{0, 0};
+  /// kEmpty only: "blank" (a flat grey of random level), "noise" (mid grey under strong sensor
+  /// noise of noiseSigma) or "clutter" (fresh clutter per frame, under the profile's sensor).
+  std::string scene = "blank";
+  double noiseSigma = 20;
+};
+
+/// What the preset photographs.
+enum class TargetType : uint8_t {
+  kBoard,  ///< the checkerboard of Preset::boardText, CheckerboardTracker
+  kTag,    ///< one AprilTag (Preset::tag), makeAprilTagTracker; truth in the tag frame
+  kCube,   ///< a tagged cube (Preset::cube), makeTagBundleTracker; truth in the object frame
+  kNone,   ///< nothing (kEmpty blocks only): detectors of Preset::falseFamilies count ghosts
+};
+const char* targetTypeName(TargetType type);
+
+/// A single tag ([tag] in a preset).
+struct TagSpec {
+  TagFamily family = TagFamily::kTag36h11;
+  int tagId = 0;
+  double sizeM = 0.05;
+  double paperM = 0;  ///< 0: the family's printed ratio plus one more cell of white
+};
+
+/// A tagged cube ([cube] in a preset, as in presets/objects/*.toml).
+struct CubeSpec {
+  TagFamily family = TagFamily::kTag36h11;
+  double edgeM = 0.05;
+  double tagSizeM = 0.04;
+  int firstId = 0;
 };
 
 /// Everything about how a sample is photographed besides its pose; recorded per sample.
@@ -70,6 +104,18 @@ struct Targets {
   double minDetectionRate = 0;       ///< over the whole sweep (found / samples)
   int maxFlipped = -1;               ///< samples whose pose turned by more than 90 degrees
   double maxRepeatSpreadMm = kNone;  ///< largest difference between repeats of one pose
+  /// Position error (length of the 3-D error) RMS per sweep point at points whose distance is at
+  /// most positionLimitDistanceM (every point of a sweep not over distance).
+  double maxRmsPositionMm = kNone;
+  double positionLimitDistanceM = kNone;
+  /// Worst single sample: length of the position error, total angle of the orientation error.
+  double maxErrorMm = kNone;
+  double maxErrorDeg = kNone;
+  /// An error above this many degrees counts as flipped (a board's wrong origin: 90; a tag's
+  /// other IPPE solution is off by about twice its tilt, so tag presets use a few degrees).
+  double flipAngleDeg = 90;
+  int maxLost = -1;             ///< samples without a pose (a sequence's lost frames)
+  int maxFalseDetections = -1;  ///< posed detections on kEmpty frames, first of falseFamilies
 };
 
 struct Preset {
@@ -78,7 +124,18 @@ struct Preset {
   std::string profile = "clean";
   std::vector<SweepBlock> blocks;
   Realism realism;
+  TargetType target = TargetType::kBoard;
   std::string boardText = "9x6:0.005";
+  TagSpec tag;
+  CubeSpec cube;
+  /// kNone: the families whose detectors count false detections (every id of each configured);
+  /// the first is the one maxFalseDetections bounds, the others are for contrast.
+  std::vector<TagFamily> falseFamilies{TagFamily::kTag36h11};
+  AprilTagOptions apriltag;  ///< [apriltag]: the detector's knobs for tag and cube presets
+  /// false: every sample is a fresh sighting (the tracker is reset before it). true: each block
+  /// (and each screen position of it) is one continuous sequence through one tracker instance,
+  /// in order, so tracking mode is what is measured; blocks run on different workers.
+  bool sequence = false;
   /// CheckerboardOptions::fastCheck; off lets the detector reach squares under ~12 px (far).
   bool fastCheck = true;
   double solveTimeoutS = 5;  ///< a sample still solving after this is killed: "timeout"
@@ -101,6 +158,9 @@ struct Sample {
   uint64_t seed = 0;
   double motionBlurAngleDeg = 0;
   uint32_t clutterSeed = 0;
+  uint32_t lane = 0;       ///< samples of one lane run in order on one worker (Preset::sequence)
+  bool laneStart = true;   ///< the first of its lane: the tracker is reset before it
+  double greyLevel = 0.5;  ///< kEmpty "blank" / "noise": the flat background's level
 };
 
 /// Names of the built-in presets (presets/*.toml, compiled in).
@@ -111,6 +171,11 @@ std::optional<Preset> builtinPreset(const std::string& name, std::string* error)
 std::optional<Preset> loadPresetFile(const std::string& path, std::string* error);
 std::optional<Preset> parsePreset(const std::string& text, const std::string& name,
                                   std::string* error);
+
+/// The tag layout a cube preset photographs and tracks.
+TagLayout presetCubeLayout(const Preset& preset);
+/// The tag a tag preset photographs, with its paper resolved.
+AprilTagPattern presetTagPattern(const Preset& preset);
 
 /// The camera of the test bed (the prototype's) with the preset's distortion.
 CameraModel presetCamera(const Preset& preset);

@@ -3,6 +3,7 @@
 #include "apps/testbed/sweep_report.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -17,8 +18,8 @@ namespace edgetrack::testbed {
 namespace {
 
 constexpr double kRad2Deg = 180.0 / std::numbers::pi;
-const char* const kAxisNames[7] = {"x_mm",      "y_mm",    "z_mm",     "roll_deg",
-                                   "pitch_deg", "yaw_deg", "angle_deg"};
+const char* const kAxisNames[8] = {"x_mm",      "y_mm",    "z_mm",      "roll_deg",
+                                   "pitch_deg", "yaw_deg", "angle_deg", "pos_mm"};
 
 Eigen::Quaterniond estimateOrientation(const SampleResult& r) {
   return Eigen::Quaterniond(r.orientationWxyz[0], r.orientationWxyz[1], r.orientationWxyz[2],
@@ -28,6 +29,9 @@ Eigen::Quaterniond estimateOrientation(const SampleResult& r) {
 
 std::string valueText(SweepAxis axis, double value) {
   return axis == SweepAxis::kDistance ? fmt::format("{:.3f} m", value)
+         : axis == SweepAxis::kEmpty  ? std::string(value == 0   ? "blank"
+                                                    : value == 1 ? "noise"
+                                                                 : "clutter")
          : axis == SweepAxis::kRepeat || axis == SweepAxis::kRandom
              ? std::string("(all)")
              : fmt::format("{:.0f} deg", value);
@@ -35,7 +39,7 @@ std::string valueText(SweepAxis axis, double value) {
 
 }  // namespace
 
-SampleError sampleError(const Sample& sample, const SampleResult& result) {
+SampleError sampleError(const Sample& sample, const SampleResult& result, double flipAngleDeg) {
   SampleError e;
   if (result.status != SampleStatus::kFound) return e;
   const Eigen::Vector3d d =
@@ -44,6 +48,7 @@ SampleError sampleError(const Sample& sample, const SampleResult& result) {
   e.xMm = d.x() * 1e3;
   e.yMm = d.y() * 1e3;
   e.zMm = d.z() * 1e3;
+  e.positionMm = d.norm() * 1e3;
   const Eigen::Quaterniond q = estimateOrientation(result);
   const Eigen::Quaterniond delta = q * sample.truth.orientation.normalized().conjugate();
   const RollPitchYaw rpy = rollPitchYawFromOrientation(delta);
@@ -51,53 +56,75 @@ SampleError sampleError(const Sample& sample, const SampleResult& result) {
   e.pitchDeg = rpy.pitchRad * kRad2Deg;
   e.yawDeg = rpy.yawRad * kRad2Deg;
   e.angleDeg = rotationAngleBetween(q, sample.truth.orientation) * kRad2Deg;
-  e.flipped = e.angleDeg > 90.0;
+  e.flipped = e.angleDeg > flipAngleDeg;
   return e;
 }
 
 std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
-                                    const std::vector<SampleResult>& results) {
+                                    const std::vector<SampleResult>& results, double flipAngleDeg) {
   // Keyed by (axis, value) in the order points first appear.
   std::vector<PointSummary> points;
   std::map<std::pair<int, double>, std::size_t> at;
-  std::vector<std::vector<std::array<double, 7>>> errors;
+  std::vector<std::vector<std::array<double, 8>>> errors;
+  std::vector<double> ambiguitySum, tagSum;
   std::vector<double> solveMs;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
     const auto key = std::make_pair(
         static_cast<int>(s.varied),
         s.varied == SweepAxis::kRandom || s.varied == SweepAxis::kRepeat ? 0.0 : s.value);
+    // kEmpty frames have no pose: only their false detections are summed.
     auto it = at.find(key);
     if (it == at.end()) {
       it = at.emplace(key, points.size()).first;
       PointSummary p;
       p.axis = s.varied;
       p.value = key.second;
+      p.distanceM = s.distanceM;
       points.push_back(p);
       errors.emplace_back();
       solveMs.push_back(0);
+      ambiguitySum.push_back(0);
+      tagSum.push_back(0);
     }
     PointSummary& p = points[it->second];
     const SampleResult& r = results[i];
     ++p.samples;
     solveMs[it->second] += r.solveMs;
     if (r.status == SampleStatus::kTimeout) ++p.timeouts;
+    if (s.varied == SweepAxis::kEmpty) {
+      for (int k = 0; k < 4; ++k) {
+        p.falsePosed[k] += static_cast<int>(r.falsePosed[k]);
+        p.falseRaw[k] += static_cast<int>(r.falseRaw[k]);
+      }
+      if (r.status == SampleStatus::kFound) ++p.found;
+      continue;
+    }
     if (r.status != SampleStatus::kFound) continue;
     ++p.found;
-    const SampleError e = sampleError(s, r);
+    ambiguitySum[it->second] += r.ambiguity;
+    tagSum[it->second] += r.tagCount;
+    p.maxAmbiguity = std::max(p.maxAmbiguity, r.ambiguity);
+    if ((r.flags & obsflags::kAmbiguous) != 0) ++p.ambiguous;
+    if ((r.flags & obsflags::kTracked) != 0) ++p.tracked;
+    const SampleError e = sampleError(s, r, flipAngleDeg);
     if (e.flipped) {
       ++p.flipped;
       continue;
     }
     errors[it->second].push_back(
-        {e.xMm, e.yMm, e.zMm, e.rollDeg, e.pitchDeg, e.yawDeg, e.angleDeg});
+        {e.xMm, e.yMm, e.zMm, e.rollDeg, e.pitchDeg, e.yawDeg, e.angleDeg, e.positionMm});
   }
   for (std::size_t k = 0; k < points.size(); ++k) {
     PointSummary& p = points[k];
     p.meanSolveMs = p.samples > 0 ? solveMs[k] / p.samples : 0;
+    if (p.axis != SweepAxis::kEmpty && p.found > 0) {
+      p.meanAmbiguity = ambiguitySum[k] / p.found;
+      p.meanTags = tagSum[k] / p.found;
+    }
     const auto& es = errors[k];
     if (es.empty()) continue;
-    for (int a = 0; a < 7; ++a) {
+    for (int a = 0; a < 8; ++a) {
       double sum = 0, sum2 = 0, mx = 0;
       for (const auto& e : es) {
         sum += e[a];
@@ -178,15 +205,116 @@ std::vector<TargetCheck> checkTargets(const Preset& preset, const std::vector<Sa
         where = fmt::format("{} {}", sweepAxisName(p.axis), valueText(p.axis, p.value));
       }
     }
-    out.push_back(
-        {fmt::format("board found in >= {:.1f} % of the samples", 100 * t.minDetectionRate),
-         fmt::format("{:.1f} % ({} of {}; {} timed out; worst point {:.0f} % at {})", 100 * rate,
-                     found, samples.size(), timeouts, 100 * worstRate, where),
-         rate >= t.minDetectionRate});
+    out.push_back({fmt::format("{} found in >= {:.1f} % of the samples",
+                               targetTypeName(preset.target), 100 * t.minDetectionRate),
+                   fmt::format("{:.1f} % ({} of {}; {} timed out; worst point {:.0f} % at {})",
+                               100 * rate, found, samples.size(), timeouts, 100 * worstRate, where),
+                   rate >= t.minDetectionRate});
   }
   if (t.maxFlipped >= 0) {
-    out.push_back({fmt::format("at most {} flipped poses (error > 90 deg)", t.maxFlipped),
-                   fmt::format("{} flipped of {} found", flipped, found), flipped <= t.maxFlipped});
+    out.push_back(
+        {fmt::format("at most {} flipped poses (error > {} deg)", t.maxFlipped, t.flipAngleDeg),
+         fmt::format("{} flipped of {} found", flipped, found), flipped <= t.maxFlipped});
+  }
+  if (std::isfinite(t.maxRmsPositionMm)) {
+    double worst = 0;
+    std::string where = "-";
+    int checked = 0, empty = 0;
+    for (const PointSummary& p : points) {
+      const double d = p.axis == SweepAxis::kDistance ? p.value : p.distanceM;
+      if (p.axis == SweepAxis::kEmpty || d > t.positionLimitDistanceM + 1e-9) continue;
+      ++checked;
+      if (p.found - p.flipped == 0) {
+        ++empty;
+        continue;
+      }
+      if (p.rms[7] >= worst) {
+        worst = p.rms[7];
+        where = fmt::format("{} {}", sweepAxisName(p.axis), valueText(p.axis, p.value));
+      }
+    }
+    TargetCheck c;
+    c.what = std::isfinite(t.positionLimitDistanceM)
+                 ? fmt::format("position error RMS <= {} mm at every point out to {} m",
+                               t.maxRmsPositionMm, t.positionLimitDistanceM)
+                 : fmt::format("position error RMS <= {} mm at every point", t.maxRmsPositionMm);
+    c.measured = checked > empty ? fmt::format("worst {:.4f} mm ({})", worst, where)
+                                 : std::string("no pose found");
+    if (empty > 0) c.measured += fmt::format("; {} point(s) without any pose", empty);
+    c.met = checked > empty && empty == 0 && worst <= t.maxRmsPositionMm;
+    out.push_back(c);
+  }
+  if (std::isfinite(t.maxErrorMm) || std::isfinite(t.maxErrorDeg)) {
+    // Every found sample, flipped ones too: a flip is the largest error of all.
+    double worstMm = 0, worstDeg = 0;
+    uint32_t atMm = 0, atDeg = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (samples[i].varied == SweepAxis::kEmpty || results[i].status != SampleStatus::kFound)
+        continue;
+      ++n;
+      const SampleError e = sampleError(samples[i], results[i], t.flipAngleDeg);
+      if (e.positionMm > worstMm) {
+        worstMm = e.positionMm;
+        atMm = samples[i].index;
+      }
+      if (e.angleDeg > worstDeg) {
+        worstDeg = e.angleDeg;
+        atDeg = samples[i].index;
+      }
+    }
+    if (std::isfinite(t.maxErrorMm)) {
+      out.push_back({fmt::format("position error <= {} mm in every sample", t.maxErrorMm),
+                     n > 0
+                         ? fmt::format("worst {:.4f} mm (sample {}) of {} found", worstMm, atMm, n)
+                         : std::string("no pose found"),
+                     n > 0 && worstMm <= t.maxErrorMm});
+    }
+    if (std::isfinite(t.maxErrorDeg)) {
+      out.push_back(
+          {fmt::format("orientation error <= {} deg in every sample", t.maxErrorDeg),
+           n > 0 ? fmt::format("worst {:.4f} deg (sample {}) of {} found", worstDeg, atDeg, n)
+                 : std::string("no pose found"),
+           n > 0 && worstDeg <= t.maxErrorDeg});
+    }
+  }
+  if (t.maxLost >= 0) {
+    int lost = 0, n = 0;
+    uint32_t first = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (samples[i].varied == SweepAxis::kEmpty) continue;
+      ++n;
+      if (results[i].status != SampleStatus::kFound) {
+        if (lost++ == 0) first = samples[i].index;
+      }
+    }
+    out.push_back({fmt::format("at most {} lost frames (no pose)", t.maxLost),
+                   lost > 0 ? fmt::format("{} lost of {} (first: sample {})", lost, n, first)
+                            : fmt::format("0 lost of {}", n),
+                   lost <= t.maxLost});
+  }
+  if (t.maxFalseDetections >= 0) {
+    int posed[4] = {}, raw[4] = {}, frames = 0;
+    for (const PointSummary& p : points) {
+      if (p.axis != SweepAxis::kEmpty) continue;
+      frames += p.samples;
+      for (int k = 0; k < 4; ++k) {
+        posed[k] += p.falsePosed[k];
+        raw[k] += p.falseRaw[k];
+      }
+    }
+    std::string others;
+    for (std::size_t k = 1; k < preset.falseFamilies.size() && k < 4; ++k) {
+      others += fmt::format("; {} (for contrast): {} posed, {} raw",
+                            tagFamilyName(preset.falseFamilies[k]), posed[k], raw[k]);
+    }
+    const char* family =
+        preset.falseFamilies.empty() ? "?" : tagFamilyName(preset.falseFamilies[0]);
+    out.push_back(
+        {fmt::format("at most {} false {} detections over the empty frames", t.maxFalseDetections,
+                     family),
+         fmt::format("{} posed ({} raw) over {} frames{}", posed[0], raw[0], frames, others),
+         frames > 0 && posed[0] <= t.maxFalseDetections});
   }
   if (std::isfinite(t.maxRepeatSpreadMm)) {
     // Repeats of the same pose: the largest difference between any two estimates.
@@ -225,12 +353,14 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
                "flipped,reprojection_px,corners,flags,render_ms,effects_ms,solve_ms,"
                "profile,fast_check,read_noise_sigma,full_well_electrons,defocus_sigma_px,"
                "motion_blur_px,motion_blur_angle_deg,exposure,contrast,background,clutter_seed,"
-               "light_x,light_y,light_z,ambient,diffuse,k1,k2,p1,p2,k3,supersamples,seed\n");
+               "light_x,light_y,light_z,ambient,diffuse,k1,k2,p1,p2,k3,supersamples,seed,"
+               "target,lane,ambiguity,ambiguous,tracked,tag_count,err_pos_mm,"
+               "false_posed_0,false_raw_0,false_posed_1,false_raw_1\n");
   const Realism& re = preset.realism;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
     const SampleResult& r = results[i];
-    const SampleError e = sampleError(s, r);
+    const SampleError e = sampleError(s, r, preset.targets.flipAngleDeg);
     const bool found = r.status == SampleStatus::kFound;
     const Eigen::Quaterniond q = s.truth.orientation.normalized();
     std::fprintf(f, "%u,%s,%.6g,%.6f,%.3f,%.3f,%.4f,%.4f,%.4f,%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f,",
@@ -249,7 +379,7 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
     }
     std::fprintf(f, "%.5f,%u,%u,%.3f,%.3f,%.3f,", r.reprojectionPx, r.corners, r.flags, r.renderMs,
                  r.effectsMs, r.solveMs);
-    std::fprintf(f, "%s,%d,%g,%g,%g,%g,%.2f,%g,%g,%s,%u,%g,%g,%g,%g,%g,%g,%g,%g,%g,%g,%d,%llu\n",
+    std::fprintf(f, "%s,%d,%g,%g,%g,%g,%.2f,%g,%g,%s,%u,%g,%g,%g,%g,%g,%g,%g,%g,%g,%g,%d,%llu,",
                  preset.profile.c_str(), preset.fastCheck ? 1 : 0, re.sensor.readNoiseSigma,
                  re.sensor.fullWellElectrons, re.sensor.defocusSigmaPx, re.sensor.motionBlurPx,
                  s.motionBlurAngleDeg, re.sensor.exposure, re.sensor.contrast,
@@ -257,6 +387,16 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
                  re.lightDirection[0], re.lightDirection[1], re.lightDirection[2], re.ambient,
                  re.diffuse, re.distortion[0], re.distortion[1], re.distortion[2], re.distortion[3],
                  re.distortion[4], re.supersamples, static_cast<unsigned long long>(s.seed));
+    std::fprintf(f, "%s,%u,%.5f,%d,%d,%u,", targetTypeName(preset.target), s.lane, r.ambiguity,
+                 (r.flags & obsflags::kAmbiguous) != 0 ? 1 : 0,
+                 (r.flags & obsflags::kTracked) != 0 ? 1 : 0, r.tagCount);
+    if (found) {
+      std::fprintf(f, "%.6f,", e.positionMm);
+    } else {
+      std::fprintf(f, ",");
+    }
+    std::fprintf(f, "%u,%u,%u,%u\n", r.falsePosed[0], r.falseRaw[0], r.falsePosed[1],
+                 r.falseRaw[1]);
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok && error != nullptr) *error = fmt::format("{}: write failed", path);
@@ -272,12 +412,16 @@ bool writeSummaryCsv(const std::string& path, const std::vector<PointSummary>& p
   }
   std::fprintf(f, "axis,value,samples,found,timeouts,flipped,detection_rate");
   for (const char* a : kAxisNames) std::fprintf(f, ",rms_%s,std_%s,max_%s", a, a, a);
-  std::fprintf(f, ",mean_solve_ms\n");
+  std::fprintf(f,
+               ",mean_solve_ms,distance_m,mean_ambiguity,max_ambiguity,ambiguous,tracked,"
+               "mean_tags,false_posed_0,false_raw_0,false_posed_1,false_raw_1\n");
   for (const PointSummary& p : points) {
     std::fprintf(f, "%s,%.6g,%d,%d,%d,%d,%.4f", sweepAxisName(p.axis), p.value, p.samples, p.found,
                  p.timeouts, p.flipped, p.detectionRate());
-    for (int a = 0; a < 7; ++a) std::fprintf(f, ",%.6f,%.6f,%.6f", p.rms[a], p.stddev[a], p.max[a]);
-    std::fprintf(f, ",%.3f\n", p.meanSolveMs);
+    for (int a = 0; a < 8; ++a) std::fprintf(f, ",%.6f,%.6f,%.6f", p.rms[a], p.stddev[a], p.max[a]);
+    std::fprintf(f, ",%.3f,%.4f,%.5f,%.5f,%d,%d,%.3f,%d,%d,%d,%d\n", p.meanSolveMs, p.distanceM,
+                 p.meanAmbiguity, p.maxAmbiguity, p.ambiguous, p.tracked, p.meanTags,
+                 p.falsePosed[0], p.falseRaw[0], p.falsePosed[1], p.falseRaw[1]);
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok && error != nullptr) *error = fmt::format("{}: write failed", path);
@@ -296,6 +440,42 @@ std::string formatSummary(const std::vector<PointSummary>& points) {
         "| {:.4f} | {:.4f} | {} | {:.1f} |\n",
         sweepAxisName(p.axis), valueText(p.axis, p.value), p.samples, 100 * p.detectionRate(),
         p.rms[0], p.rms[1], p.rms[2], maxPos, p.rms[3], p.rms[4], p.rms[5], p.max[6], p.flipped,
+        p.meanSolveMs);
+  }
+  return s;
+}
+
+std::string formatSummary(const Preset& preset, const std::vector<PointSummary>& points) {
+  if (preset.target == TargetType::kBoard) return formatSummary(points);
+  if (preset.target == TargetType::kNone) {
+    std::string s = "| scene | frames |";
+    std::string rule = "|---|---|";
+    for (TagFamily f : preset.falseFamilies) {
+      s += fmt::format(" {} posed | {} raw |", tagFamilyName(f), tagFamilyName(f));
+      rule += "---|---|";
+    }
+    s += " solve ms |\n" + rule + "---|\n";
+    for (const PointSummary& p : points) {
+      s += fmt::format("| {} | {} |", valueText(p.axis, p.value), p.samples);
+      for (std::size_t k = 0; k < preset.falseFamilies.size() && k < 4; ++k) {
+        s += fmt::format(" {} | {} |", p.falsePosed[k], p.falseRaw[k]);
+      }
+      s += fmt::format(" {:.1f} |\n", p.meanSolveMs);
+    }
+    return s;
+  }
+  std::string s =
+      "| point | n | found | RMS x mm | RMS y mm | RMS z mm | RMS \\|p\\| mm | max \\|p\\| mm | "
+      "RMS roll deg | RMS pitch deg | RMS yaw deg | max angle deg | flipped | ambiguity mean / "
+      "max | flagged ambiguous | tracked | tags | solve ms |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const PointSummary& p : points) {
+    s += fmt::format(
+        "| {} {} | {} | {:.1f} % | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.4f} "
+        "| {:.4f} | {:.4f} | {} | {:.3f} / {:.3f} | {} | {} | {:.1f} | {:.1f} |\n",
+        sweepAxisName(p.axis), valueText(p.axis, p.value), p.samples, 100 * p.detectionRate(),
+        p.rms[0], p.rms[1], p.rms[2], p.rms[7], p.max[7], p.rms[3], p.rms[4], p.rms[5], p.max[6],
+        p.flipped, p.meanAmbiguity, p.maxAmbiguity, p.ambiguous, p.tracked, p.meanTags,
         p.meanSolveMs);
   }
   return s;

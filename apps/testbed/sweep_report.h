@@ -17,9 +17,13 @@ struct SampleError {
   double xMm = 0, yMm = 0, zMm = 0;
   double rollDeg = 0, pitchDeg = 0, yawDeg = 0;
   double angleDeg = 0;
-  bool flipped = false;  ///< turned by more than 90 degrees: a wrong origin or a mirrored pose
+  double positionMm = 0;  ///< length of the position error
+  /// turned by more than flipAngleDeg (Targets::flipAngleDeg): a board's wrong origin, a
+  /// mirrored pose, a tag's other IPPE solution
+  bool flipped = false;
 };
-SampleError sampleError(const Sample& sample, const SampleResult& result);
+SampleError sampleError(const Sample& sample, const SampleResult& result,
+                        double flipAngleDeg = 90.0);
 
 /// Statistics of one sweep point (all samples sharing the varied variable's value).
 struct PointSummary {
@@ -29,13 +33,24 @@ struct PointSummary {
   int found = 0;
   int timeouts = 0;
   int flipped = 0;
-  /// x, y, z (mm), roll, pitch, yaw (deg), angle (deg): over found, unflipped samples.
-  double rms[7] = {}, stddev[7] = {}, max[7] = {};
+  /// x, y, z (mm), roll, pitch, yaw (deg), angle (deg), |position| (mm): over found, unflipped
+  /// samples.
+  double rms[8] = {}, stddev[8] = {}, max[8] = {};
   double meanSolveMs = 0;
+  double distanceM = 0;  ///< of the point's samples (all share it unless distance varies)
+  /// Tags and cubes: TargetObservation::ambiguity over found samples, how many were flagged
+  /// kAmbiguous, came from tracking mode, and the mean number of tags used.
+  double meanAmbiguity = 0, maxAmbiguity = 0;
+  int ambiguous = 0;
+  int tracked = 0;
+  double meanTags = 0;
+  /// kEmpty: posed and raw false detections per Preset::falseFamilies entry.
+  int falsePosed[4] = {}, falseRaw[4] = {};
   double detectionRate() const { return samples > 0 ? static_cast<double>(found) / samples : 0; }
 };
 std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
-                                    const std::vector<SampleResult>& results);
+                                    const std::vector<SampleResult>& results,
+                                    double flipAngleDeg = 90.0);
 
 /// One target and whether the sweep met it.
 struct TargetCheck {
@@ -54,8 +69,10 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
 /// summary.csv: one row per sweep point.
 bool writeSummaryCsv(const std::string& path, const std::vector<PointSummary>& points,
                      std::string* error);
-/// The summary as a Markdown table (what `edgetrack sweep` prints and writes to summary.md).
+/// The summary as a Markdown table (what `edgetrack sweep` prints and writes to summary.md);
+/// with `preset`, tag columns (ambiguity, tags used) and, for kEmpty, false detections.
 std::string formatSummary(const std::vector<PointSummary>& points);
+std::string formatSummary(const Preset& preset, const std::vector<PointSummary>& points);
 std::string formatChecks(const std::vector<TargetCheck>& checks);
 
 }  // namespace edgetrack::testbed

@@ -56,6 +56,8 @@ struct Worker {
   int response = -1;  // parent reads SampleResults
   bool busy = false;
   uint32_t sample = 0;
+  std::size_t lane = SIZE_MAX;  // index into the lane list; SIZE_MAX: none
+  std::size_t lanePos = 0;      // next sample of the lane
   Clock::time_point deadline;
 };
 
@@ -174,10 +176,50 @@ std::unique_ptr<SampleWorker> SampleWorker::create(const Preset& preset, std::st
   w->board_ = *board;
   w->renderer_ = Renderer::create(w->camera_, error);
   if (!w->renderer_) return nullptr;
-  CheckerboardOptions options;
-  options.fastCheck = preset.fastCheck;
-  w->tracker_ = CheckerboardTracker::create(1, w->board_, options, error);
-  if (!w->tracker_) return nullptr;
+  switch (preset.target) {
+    case TargetType::kBoard: {
+      CheckerboardOptions options;
+      options.fastCheck = preset.fastCheck;
+      w->tracker_ = CheckerboardTracker::create(1, w->board_, options, error);
+      if (!w->tracker_) return nullptr;
+      break;
+    }
+    case TargetType::kTag: {
+      AprilTagOptions o = preset.apriltag;
+      o.family = preset.tag.family;
+      auto detector = AprilTagDetector::create(o, error);
+      if (!detector) return nullptr;
+      w->tracker_ = makeAprilTagTracker(1, detector, preset.tag.tagId, preset.tag.sizeM, error);
+      if (!w->tracker_) return nullptr;
+      break;
+    }
+    case TargetType::kCube: {
+      AprilTagOptions o = preset.apriltag;
+      o.family = preset.cube.family;
+      auto detector = AprilTagDetector::create(o, error);
+      if (!detector) return nullptr;
+      w->cubeLayout_ = presetCubeLayout(preset);
+      w->tracker_ = makeTagBundleTracker(1, detector, w->cubeLayout_, error);
+      if (!w->tracker_) return nullptr;
+      break;
+    }
+    case TargetType::kNone:
+      for (TagFamily family : preset.falseFamilies) {
+        AprilTagOptions o = preset.apriltag;
+        o.family = family;
+        FalseFamily f;
+        f.detector = AprilTagDetector::create(o, error);
+        if (!f.detector) return nullptr;
+        // Every id configured: any detection that gets a pose is one the daemon would publish.
+        for (int id = 0; id < tagFamilyIdCount(family); ++id) {
+          auto t = makeAprilTagTracker(static_cast<uint16_t>(id + 1), f.detector, id, 0.05, error);
+          if (!t) return nullptr;
+          f.trackers.push_back(std::move(t));
+        }
+        w->falseFamilies_.push_back(std::move(f));
+      }
+      break;
+  }
   w->image_.assign(static_cast<std::size_t>(w->camera_.width) * w->camera_.height, 0);
   Scene& s = w->scene_;
   s.count = 1;
@@ -186,6 +228,10 @@ std::unique_ptr<SampleWorker> SampleWorker::create(const Preset& preset, std::st
   s.targets[0].board.squaresY = w->board_.innerCornersY + 1;
   s.targets[0].board.squareSizeM = w->board_.squareSizeM;
   s.targets[0].board.marginM = w->board_.squareSizeM;
+  if (preset.target == TargetType::kTag) {
+    s.targets[0].kind = PatternKind::kAprilTag;
+    s.targets[0].tag = presetTagPattern(preset);
+  }
   const Realism& r = preset.realism;
   s.light.directionCam = r.lightDirection;
   s.light.ambient = r.ambient;
@@ -196,11 +242,34 @@ std::unique_ptr<SampleWorker> SampleWorker::create(const Preset& preset, std::st
 
 int SampleWorker::render(const Sample& sample) {
   const Realism& r = preset_.realism;
-  scene_.targets[0].pose = sample.truth;
-  if (r.background == "sky") {
+  SensorEffects effects = r.sensor;
+  effects.motionBlurAngleDeg = sample.motionBlurAngleDeg;
+  std::string background = r.background;
+  if (preset_.target == TargetType::kNone) {
+    scene_.count = 0;
+    const SweepBlock* block = nullptr;
+    // The block of this sample: kEmpty samples carry their scene in `value` (0, 1, 2).
+    background = sample.value == 2 ? "clutter" : "flat";
+    for (const SweepBlock& b : preset_.blocks) {
+      if ((b.scene == "noise") == (sample.value == 1)) block = &b;
+    }
+    if (sample.value == 1 && block != nullptr) {
+      effects.readNoiseSigma = std::max(effects.readNoiseSigma, block->noiseSigma);
+    }
+  } else if (preset_.target == TargetType::kCube) {
+    scene_.count = 0;
+    const int rc = appendTaggedObject(scene_, 1, cubeLayout_, sample.truth);
+    if (rc != 0) return rc;
+  } else {
+    scene_.targets[0].pose = sample.truth;
+  }
+  if (background == "sky") {
     scene_.background = Background::sky();
-  } else if (r.background == "clutter") {
+  } else if (background == "clutter") {
     scene_.background = Background::clutter(sample.clutterSeed);
+  } else if (preset_.target == TargetType::kNone) {
+    const auto g = static_cast<float>(sample.greyLevel);
+    scene_.background = Background::flat(g, g, g);
   } else {
     scene_.background = Background::flat(0.5f, 0.5f, 0.5f);
   }
@@ -209,8 +278,6 @@ int SampleWorker::render(const Sample& sample) {
   lastRenderMs_ = msSince(t0);
   if (rc != 0) return rc;
   const auto t1 = Clock::now();
-  SensorEffects effects = r.sensor;
-  effects.motionBlurAngleDeg = sample.motionBlurAngleDeg;
   const int rc2 = sensor_.apply(effects, sample.seed, image_.data(), camera_.width, camera_.height,
                                 camera_.width);
   lastEffectsMs_ = msSince(t1);
@@ -227,15 +294,39 @@ SampleResult SampleWorker::run(const Sample& sample) {
   r.renderMs = lastRenderMs_;
   r.effectsMs = lastEffectsMs_;
   const cv::Mat gray(camera_.height, camera_.width, CV_8UC1, image_.data());
+  ++frameSeq_;
+  if (preset_.target == TargetType::kNone) {
+    const auto t0 = Clock::now();
+    for (std::size_t k = 0; k < falseFamilies_.size() && k < 4; ++k) {
+      FalseFamily& f = falseFamilies_[k];
+      const uint64_t before = f.detector->counters().detections;
+      TargetObservation obs;
+      for (auto& t : f.trackers) {
+        t->reset();  // every empty frame is a fresh look: no tracking carried over
+        t->beginFrame(frameSeq_);
+      }
+      for (auto& t : f.trackers) {
+        t->process(gray, camera_, obs);
+        if (obs.found) ++r.falsePosed[k];
+      }
+      r.falseRaw[k] = static_cast<uint32_t>(f.detector->counters().detections - before);
+    }
+    r.solveMs = msSince(t0);
+    r.status = r.falsePosed[0] > 0 ? SampleStatus::kFound : SampleStatus::kNotFound;
+    return r;
+  }
   TargetObservation obs;
-  // Every sample is a fresh sighting: nothing may carry over from the previous one (tracking).
-  tracker_->reset();
+  // A fresh sighting unless this sample continues a sequence through the same tracker.
+  if (!preset_.sequence || sample.laneStart) tracker_->reset();
+  tracker_->beginFrame(frameSeq_);
   const auto t0 = Clock::now();
   tracker_->process(gray, camera_, obs);
   r.solveMs = msSince(t0);
   r.flags = obs.flags;
   r.corners = obs.cornerCount;
   r.reprojectionPx = obs.reprojectionErrorPx;
+  r.ambiguity = obs.ambiguity;
+  r.tagCount = obs.tagCount;
   r.status = obs.found ? SampleStatus::kFound : SampleStatus::kNotFound;
   if (obs.found) {
     const Eigen::Quaterniond q = obs.pose.orientation.normalized();
@@ -268,7 +359,13 @@ int runSweep(const Preset& preset, const std::vector<Sample>& samples, const Run
   }
   const auto timeout = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(preset.solveTimeoutS));
-  std::size_t next = 0;
+  // Lanes: runs of samples sharing Sample::lane, each handed whole to one worker, in order.
+  std::vector<std::vector<uint32_t>> lanes;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (i == 0 || samples[i].lane != samples[i - 1].lane) lanes.emplace_back();
+    lanes.back().push_back(static_cast<uint32_t>(i));
+  }
+  std::size_t nextLane = 0;
   std::size_t done = 0;
   const auto finish = [&](Worker& w) {
     w.busy = false;
@@ -287,8 +384,15 @@ int runSweep(const Preset& preset, const std::vector<Sample>& samples, const Run
   };
   while (done < samples.size()) {
     for (Worker& w : workers) {
-      if (!w.busy && w.pid > 0 && next < samples.size()) {
-        const uint32_t index = static_cast<uint32_t>(next++);
+      if (!w.busy && w.pid > 0 && (w.lane == SIZE_MAX || w.lanePos >= lanes[w.lane].size())) {
+        w.lane = SIZE_MAX;
+        if (nextLane < lanes.size()) {
+          w.lane = nextLane++;
+          w.lanePos = 0;
+        }
+      }
+      if (!w.busy && w.pid > 0 && w.lane != SIZE_MAX) {
+        const uint32_t index = lanes[w.lane][w.lanePos++];
         w.sample = index;
         w.busy = true;
         w.deadline = Clock::now() + timeout;

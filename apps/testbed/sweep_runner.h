@@ -12,7 +12,10 @@
 #include "common/camera_model.h"
 #include "sim_source/renderer.h"
 #include "sim_source/sensor_model.h"
+#include "sim_source/tagged_object.h"
+#include "tracker/apriltag.h"
 #include "tracker/checkerboard_tracker.h"
+#include "tracker/target_tracker.h"
 
 namespace edgetrack::testbed {
 
@@ -36,10 +39,20 @@ struct SampleResult {
   double renderMs = 0;
   double effectsMs = 0;  ///< SensorModel
   double solveMs = 0;    ///< the tracker, wall clock
+  /// Tags and cubes: TargetObservation::ambiguity and the tags whose corners were used.
+  double ambiguity = 0;
+  uint32_t tagCount = 0;
+  /// kEmpty frames: posed detections (what a daemon configured for every id would publish) and
+  /// libapriltag's accepted detections, per Preset::falseFamilies entry.
+  uint32_t falsePosed[4] = {0, 0, 0, 0};
+  uint32_t falseRaw[4] = {0, 0, 0, 0};
 };
 
-/// Renders a sample (pose, background, light, distortion, sensor) and solves it with a
-/// CheckerboardTracker, in the calling thread, which owns the renderer's EGL context.
+/// Renders a sample (pose, background, light, distortion, sensor) and solves it with the
+/// preset's tracker (CheckerboardTracker, an AprilTag tracker or a tag-bundle tracker; for
+/// kEmpty frames one AprilTag tracker per id of each false family), in the calling thread, which
+/// owns the renderer's EGL context. The tracker is reset before a sample unless the preset is a
+/// sequence and the sample continues its lane.
 class SampleWorker {
  public:
   static std::unique_ptr<SampleWorker> create(const Preset& preset, std::string* error);
@@ -58,8 +71,15 @@ class SampleWorker {
   CameraModel camera_;
   BoardSpec board_;
   std::unique_ptr<Renderer> renderer_;
-  std::unique_ptr<CheckerboardTracker> tracker_;
+  std::unique_ptr<TargetTracker> tracker_;
+  struct FalseFamily {
+    std::shared_ptr<AprilTagDetector> detector;
+    std::vector<std::unique_ptr<TargetTracker>> trackers;  // one per id of the family
+  };
+  std::vector<FalseFamily> falseFamilies_;
+  uint64_t frameSeq_ = 0;
   SensorModel sensor_;
+  TagLayout cubeLayout_;
   Scene scene_;
   std::vector<uint8_t> image_;
   double lastRenderMs_ = 0;
@@ -72,7 +92,8 @@ struct RunOptions {
   std::function<void(std::size_t, std::size_t)> progress;
 };
 
-/// Runs every sample and fills results[i] for samples[i]. Each worker is a fork()ed process
+/// Runs every sample and fills results[i] for samples[i]. The samples of one lane
+/// (Sample::lane) go to one worker, in order. Each worker is a fork()ed process
 /// (this process must not have made an EGL context or other threads yet): a sample still solving
 /// after preset.solveTimeoutS gets its worker killed and a fresh one started, and is recorded as
 /// kTimeout, because OpenCV's full checkerboard search cannot be interrupted and can take minutes

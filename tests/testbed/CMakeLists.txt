@@ -17,6 +17,21 @@ endforeach()
 # distance-far finds 95.8 % of its boards (target 99 %; x RMS 0.104 mm at 1.0 m), rotation finds no
 # board at +-70 degrees of pitch or yaw. Disabled, not deleted: enable once the tracker meets them.
 set_tests_properties(testbed_sweep_distance-far testbed_sweep_rotation PROPERTIES DISABLED TRUE)
+# Issue 6's targets for tags and tagged objects, as reduced presets (presets/ctest/tag-*,
+# cube-turn): tag found in >= 99 % out to 2 m and position RMS <= 1 mm at 1 m; no IPPE flip
+# across rotation at 0.5 m; the cube through both full turns (one tracker instance each) with no
+# lost frame and error <= 0.5 mm and 0.2 deg; no false tag36h11 detection on empty frames.
+foreach(preset tag-distance tag-rotation cube-turn)
+  add_test(NAME testbed_sweep_${preset}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_check_test.sh ${preset} clean)
+  set_tests_properties(testbed_sweep_${preset} PROPERTIES ENVIRONMENT "${testbed_env}"
+                                                          LABELS "testbed;e2e;apriltag" TIMEOUT 600)
+endforeach()
+# The empty frames get sensor noise and clutter: under the realistic profile.
+add_test(NAME testbed_sweep_tag-false
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_check_test.sh tag-false realistic)
+set_tests_properties(testbed_sweep_tag-false PROPERTIES ENVIRONMENT "${testbed_env}"
+                                                        LABELS "testbed;e2e;apriltag" TIMEOUT 600)
 add_test(NAME testbed_calibrate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_test.sh)
 set_tests_properties(testbed_calibrate PROPERTIES ENVIRONMENT "${testbed_env}"
                                                   LABELS "testbed;e2e" TIMEOUT 600)

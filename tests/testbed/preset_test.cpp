@@ -93,7 +93,9 @@ TEST(PresetTest, ExpandsTheGridInOrderWithTruthAtTheRequestedPlace) {
 TEST(PresetTest, EveryBoardCornerOfEveryBuiltinSampleIsInView) {
   const CameraModel c = CameraModel::fromVerticalFov(1920, 1080, 60);
   for (const auto& n : builtinPresetNames()) {
-    for (const Sample& x : expandPreset(*builtinPreset(n, nullptr), c, defaultBoard())) {
+    const auto preset = builtinPreset(n, nullptr);
+    if (preset->target != TargetType::kBoard) continue;  // the next test checks tags and cubes
+    for (const Sample& x : expandPreset(*preset, c, defaultBoard())) {
       for (double bx : {-0.01, 0.05}) {
         for (double by : {-0.01, 0.035}) {
           const Eigen::Vector3d p =
@@ -106,6 +108,100 @@ TEST(PresetTest, EveryBoardCornerOfEveryBuiltinSampleIsInView) {
       }
     }
   }
+}
+
+TEST(PresetTest, EveryTagAndCubeCornerOfEveryBuiltinSampleIsInView) {
+  const CameraModel c = CameraModel::fromVerticalFov(1920, 1080, 60);
+  int checked = 0;
+  for (const auto& n : builtinPresetNames()) {
+    const auto preset = builtinPreset(n, nullptr);
+    std::vector<Eigen::Vector3d> corners;
+    if (preset->target == TargetType::kTag) {
+      const double h = presetTagPattern(*preset).paperM / 2;
+      for (double x : {-h, h})
+        for (double y : {-h, h}) corners.emplace_back(x, y, 0);
+    } else if (preset->target == TargetType::kCube) {
+      const double h = preset->cube.edgeM / 2;
+      for (double x : {-h, h})
+        for (double y : {-h, h})
+          for (double z : {-h, h}) corners.emplace_back(x, y, z);
+    } else {
+      continue;
+    }
+    for (const Sample& x : expandPreset(*preset, c, defaultBoard())) {
+      for (const Eigen::Vector3d& o : corners) {
+        const Eigen::Vector3d p = x.truth.orientation * o + x.truth.positionM;
+        const double u = c.fx * p.x() / p.z() + c.cx;
+        const double v = c.fy * p.y() / p.z() + c.cy;
+        ASSERT_TRUE(p.z() > 0 && u >= 0 && u <= 1919 && v >= 0 && v <= 1079)
+            << n << " sample " << x.index << " corner at " << u << ", " << v;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 1000);
+}
+
+TEST(PresetTest, TagPresetsHaveTheIssuesShape) {
+  const CameraModel c = CameraModel::fromVerticalFov(1920, 1080, 60);
+  const auto expand = [&](const char* n) {
+    return expandPreset(*builtinPreset(n, nullptr), c, defaultBoard());
+  };
+  const auto distance = expand("tag-distance");
+  ASSERT_FALSE(distance.empty());
+  EXPECT_DOUBLE_EQ(distance.front().distanceM, 0.25);
+  EXPECT_DOUBLE_EQ(distance.back().distanceM, 2.0);
+  // The tag's centre (the tag frame's origin) is the pose: it lands at the distance.
+  for (const Sample& x : distance) EXPECT_NEAR(x.truth.positionM.z(), x.distanceM, 1e-12);
+  const auto rotation = expand("tag-rotation");
+  EXPECT_EQ(rotation.size(), (31u + 31u + 73u) * 9u);
+  for (const Sample& x : rotation) {
+    EXPECT_TRUE(x.laneStart) << "independent frames: every sample a fresh sighting";
+    EXPECT_DOUBLE_EQ(x.distanceM, 0.5);
+  }
+  const auto cube = expand("cube-turn");
+  ASSERT_EQ(cube.size(), 720u);
+  // Two continuous sequences (one per turn), each starting once and turning all the way round.
+  int starts = 0;
+  for (std::size_t i = 0; i < cube.size(); ++i) {
+    if (cube[i].laneStart) ++starts;
+    if (i > 0 && !cube[i].laneStart) {
+      EXPECT_EQ(cube[i].lane, cube[i - 1].lane);
+      EXPECT_NEAR(rotationAngleBetween(cube[i].truth.orientation, cube[i - 1].truth.orientation),
+                  1.0 * std::numbers::pi / 180, 1e-9);
+    }
+  }
+  EXPECT_EQ(starts, 2);
+  const auto empty = expand("tag-false");
+  EXPECT_EQ(empty.size(), 10000u);
+  for (const Sample& x : empty) EXPECT_EQ(x.varied, SweepAxis::kEmpty);
+}
+
+TEST(PresetTest, TagPresetKeysAreChecked) {
+  const std::string tag = "name = \"t\"\ntarget = \"tag\"\n";
+  const std::string block = "[[sweep]]\nvary = \"pitch\"\nfrom = -80\nto = 80\nsteps = 3\n";
+  std::string error;
+  EXPECT_TRUE(parsePreset(tag + block, "p", &error)) << error;
+  EXPECT_FALSE(parsePreset(tag + "[tag]\nid = 587\n" + block, "p", &error));
+  EXPECT_NE(error.find("587"), std::string::npos) << error;
+  EXPECT_FALSE(parsePreset(tag + "[tag]\nfamily = \"tag99h1\"\n" + block, "p", &error));
+  EXPECT_NE(error.find("family"), std::string::npos) << error;
+  EXPECT_FALSE(parsePreset(tag + "[apriltag]\ndecimate = 0.5\n" + block, "p", &error));
+  EXPECT_NE(error.find("decimate"), std::string::npos) << error;
+  // Only a cube turns beyond +-89 degrees of pitch or yaw.
+  const std::string turn = "[[sweep]]\nvary = \"yaw\"\nfrom = 0\nto = 359\nsteps = 4\n";
+  EXPECT_FALSE(parsePreset(tag + turn, "p", &error));
+  EXPECT_TRUE(parsePreset("name = \"t\"\ntarget = \"cube\"\nsequence = true\n" + turn, "p", &error))
+      << error;
+  // Empty frames go with target "none", and only they do.
+  const std::string empty = "[[sweep]]\nvary = \"empty\"\nscene = \"noise\"\nsteps = 3\n";
+  EXPECT_FALSE(parsePreset(tag + empty, "p", &error));
+  EXPECT_TRUE(parsePreset("name = \"t\"\ntarget = \"none\"\n" + empty, "p", &error)) << error;
+  EXPECT_FALSE(parsePreset("name = \"t\"\ntarget = \"none\"\n" + block, "p", &error));
+  EXPECT_FALSE(parsePreset("name = \"t\"\ntarget = \"none\"\n" +
+                               std::string("[[sweep]]\nvary = \"empty\"\nscene = \"fog\"\n"),
+                           "p", &error));
+  EXPECT_NE(error.find("scene"), std::string::npos) << error;
 }
 
 TEST(PresetTest, SeedsDifferPerSampleAndRepeatAcrossExpansions) {

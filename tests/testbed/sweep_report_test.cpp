@@ -112,5 +112,79 @@ TEST(SweepReportTest, AngleTargetsIgnorePointsBeyondTheLimit) {
   for (const auto& c : checkTargets(p, s, r, summarise(s, r))) EXPECT_TRUE(c.met) << c.what;
 }
 
+TEST(SweepReportTest, TagFlipThresholdIsThePresets) {
+  // The other IPPE solution of a tag tilted by 5 degrees is about 10 degrees off: a flip for a
+  // tag preset (5 degrees), not for a board's (90).
+  const Sample s = sampleAt(0, SweepAxis::kPitch, 5);
+  const auto r = resultOf(
+      s, {0, 0, 0}, Eigen::Quaterniond(Eigen::AngleAxisd(10 * kDeg, Eigen::Vector3d::UnitX())));
+  EXPECT_FALSE(sampleError(s, r).flipped);
+  EXPECT_TRUE(sampleError(s, r, 5.0).flipped);
+  EXPECT_EQ(summarise({s}, {r}, 5.0)[0].flipped, 1);
+}
+
+TEST(SweepReportTest, PositionRmsIsCheckedOnlyOutToItsDistance) {
+  Preset p;
+  p.targets.maxRmsPositionMm = 1.0;
+  p.targets.positionLimitDistanceM = 1.0;
+  std::vector<Sample> s = {sampleAt(0, SweepAxis::kDistance, 1.0),
+                           sampleAt(1, SweepAxis::kDistance, 2.0)};
+  // 3-4-0 mm: |p| = 0.5 mm at 1 m; 5 mm at 2 m, beyond the limit.
+  std::vector<SampleResult> r = {
+      resultOf(s[0], {0.0003, 0.0004, 0}, Eigen::Quaterniond::Identity()),
+      resultOf(s[1], {0.003, 0.004, 0}, Eigen::Quaterniond::Identity())};
+  auto checks = checkTargets(p, s, r, summarise(s, r));
+  ASSERT_EQ(checks.size(), 1u);
+  EXPECT_TRUE(checks[0].met) << checks[0].measured;
+  EXPECT_NE(checks[0].measured.find("0.5000"), std::string::npos) << checks[0].measured;
+  r[0] = resultOf(s[0], {0.0009, 0.0009, 0}, Eigen::Quaterniond::Identity());  // 1.27 mm
+  checks = checkTargets(p, s, r, summarise(s, r));
+  EXPECT_FALSE(checks[0].met) << checks[0].measured;
+}
+
+TEST(SweepReportTest, WorstSampleAndLostFramesAreChecked) {
+  Preset p;
+  p.targets.maxErrorMm = 0.5;
+  p.targets.maxErrorDeg = 0.2;
+  p.targets.maxLost = 0;
+  std::vector<Sample> s = {sampleAt(0, SweepAxis::kYaw, 0), sampleAt(1, SweepAxis::kYaw, 1),
+                           sampleAt(2, SweepAxis::kYaw, 2)};
+  std::vector<SampleResult> r;
+  for (const Sample& x : s)
+    r.push_back(resultOf(x, {0.0001, 0, 0}, Eigen::Quaterniond::Identity()));
+  auto checks = checkTargets(p, s, r, summarise(s, r));
+  ASSERT_EQ(checks.size(), 3u);
+  for (const auto& c : checks) EXPECT_TRUE(c.met) << c.what << ": " << c.measured;
+  r[1] = resultOf(s[1], {0, 0.0006, 0},
+                  Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * kDeg, Eigen::Vector3d::UnitY())));
+  r[2].status = SampleStatus::kNotFound;
+  checks = checkTargets(p, s, r, summarise(s, r));
+  for (const auto& c : checks) EXPECT_FALSE(c.met) << c.what << ": " << c.measured;
+  EXPECT_NE(checks[2].measured.find("1 lost of 3"), std::string::npos) << checks[2].measured;
+}
+
+TEST(SweepReportTest, FalseDetectionsOfTheFirstFamilyAreBounded) {
+  Preset p;
+  p.target = TargetType::kNone;
+  p.falseFamilies = {TagFamily::kTag36h11, TagFamily::kTag16h5};
+  p.targets.maxFalseDetections = 0;
+  std::vector<Sample> s = {sampleAt(0, SweepAxis::kEmpty, 2), sampleAt(1, SweepAxis::kEmpty, 2)};
+  std::vector<SampleResult> r(2);
+  r[0].status = r[1].status = SampleStatus::kNotFound;
+  r[1].falsePosed[1] = 3;  // tag16h5's ghosts: reported, not bounded
+  r[1].falseRaw[1] = 4;
+  auto checks = checkTargets(p, s, r, summarise(s, r));
+  ASSERT_EQ(checks.size(), 1u);
+  EXPECT_TRUE(checks[0].met) << checks[0].measured;
+  EXPECT_NE(checks[0].measured.find("tag16h5 (for contrast): 3 posed, 4 raw"), std::string::npos)
+      << checks[0].measured;
+  r[0].falsePosed[0] = 1;
+  r[0].status = SampleStatus::kFound;
+  checks = checkTargets(p, s, r, summarise(s, r));
+  EXPECT_FALSE(checks[0].met) << checks[0].measured;
+  EXPECT_NE(formatSummary(p, summarise(s, r)).find("| clutter | 2 | 1 |"), std::string::npos)
+      << formatSummary(p, summarise(s, r));
+}
+
 }  // namespace
 }  // namespace edgetrack::testbed
