@@ -197,6 +197,10 @@ def main():
     time.sleep(1.5)
     check(mgr.proc.poll() is None and len(mgr.pings(t_after)) >= 2,
           "the old configuration keeps running (pings continue)")
+    later = [m["STATUS"] for t, m in mgr.snapshot()
+             if t > t_after and "STATUS" in m and "READY" not in m]
+    check(bool(later) and all("last reload refused" in s for s in later),
+          "the periodic STATUS= updates keep saying the last reload was refused", str(later[-2:]))
 
     write_config(cfg, period=0.25)
     rel, ready2 = reload_cycle(mgr, "valid new file")
