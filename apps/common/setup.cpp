@@ -119,7 +119,8 @@ std::unique_ptr<FrameSource> makeCameraSource(const DaemonConfig& config, std::s
   return std::make_unique<SupervisedSource>(std::move(source), [raw] { return raw->lastError(); });
 }
 
-AprilTagOptions tagOptionsOf(const DaemonConfig& config, TagFamily family) {
+// `stillImages`: each frame an unrelated picture, so no tracking and no time budget.
+AprilTagOptions tagOptionsOf(const DaemonConfig& config, TagFamily family, bool stillImages) {
   const AprilTagConfig& a = config.apriltag;
   AprilTagOptions o;
   o.family = family;
@@ -133,8 +134,8 @@ AprilTagOptions tagOptionsOf(const DaemonConfig& config, TagFamily family) {
   o.maxHamming = a.maxHamming;
   o.borderMarginPx = a.borderMarginPx;
   o.maxReprojectionErrorPx = config.maxReprojectionPx;
-  o.trackingMode = a.tracking;
-  o.detectBudgetMs = a.detectBudgetMs;
+  o.trackingMode = a.tracking && !stillImages;
+  o.detectBudgetMs = stillImages ? 0.0 : a.detectBudgetMs;
   return o;
 }
 
@@ -142,14 +143,15 @@ AprilTagOptions tagOptionsOf(const DaemonConfig& config, TagFamily family) {
 // a frame is detected once however many tag targets there are).
 std::unique_ptr<TargetTracker> makeTagTarget(
     const DaemonConfig& config, const TargetConfig& t,
-    std::vector<std::shared_ptr<AprilTagDetector>>& detectors, std::string* error) {
+    std::vector<std::shared_ptr<AprilTagDetector>>& detectors, bool stillImages,
+    std::string* error) {
   const TagFamily family = t.kind == "apriltag" ? t.family : t.layout.family;
   std::shared_ptr<AprilTagDetector> detector;
   for (const auto& d : detectors) {
     if (d->options().family == family) detector = d;
   }
   if (!detector) {
-    detector = AprilTagDetector::create(tagOptionsOf(config, family), error);
+    detector = AprilTagDetector::create(tagOptionsOf(config, family, stillImages), error);
     if (!detector) {
       if (error)
         *error =
@@ -171,14 +173,9 @@ bool makeTargetTrackers(const DaemonConfig& config,
                         std::vector<std::unique_ptr<TargetTracker>>& targets,
                         std::vector<std::shared_ptr<AprilTagDetector>>& tagDetectors,
                         std::string* error, bool stillImages) {
-  DaemonConfig still = config;
-  if (stillImages) {
-    still.apriltag.tracking = false;
-    still.apriltag.detectBudgetMs = 0;
-  }
   for (const TargetConfig& t : config.targets) {
     if (t.kind != "checkerboard") {
-      auto tracker = makeTagTarget(still, t, tagDetectors, error);
+      auto tracker = makeTagTarget(config, t, tagDetectors, stillImages, error);
       if (!tracker) return false;
       targets.push_back(std::move(tracker));
       continue;
