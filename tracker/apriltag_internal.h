@@ -124,6 +124,16 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
                       const std::array<Eigen::Vector2d, 4>& predicted, double searchPx,
                       std::array<Eigen::Vector2d, 4>& refined);
 
+/// The corners of a tag whose code has been read, refined by every edge of its cell grid (the
+/// boundaries between cells of different colour, inner ones too, a few samples per cell side)
+/// through one homography fitted to all of them: several times the edge length of the four
+/// outer edges alone, so less noise. `corners` (tagCorner order) must already be within a few
+/// tenths of a pixel; they are replaced only when the fit succeeds and stays within 0.5 px.
+/// Allocation-free.
+/// The grid is fitted in the camera's undistorted image (a homography there, not in pixels).
+bool refineTagGrid(const cv::Mat& gray, const TagFamilyHandle& family, int id,
+                   const CameraModel& camera, std::array<Eigen::Vector2d, 4>& corners);
+
 /// Samples the cells of `id` (data bits and the border rings) through the homography of
 /// `corners` and counts the cells that disagree with the family's code. Returns -1 when the
 /// contrast is too low to read. Allocation-free.
@@ -133,7 +143,8 @@ int tagCodeMismatches(const cv::Mat& gray, const TagFamilyHandle& family, int id
 /// refineTagCorners() from `seed` with a search of 0.8 cell, then the code of `id` checked
 /// (at most maxHamming cells wrong) and the border margin kept: how tracking mode measures a
 /// tag, and how libapriltag's own corners (~0.3 px off at decimate 2) are polished.
-bool refineAndVerifyTag(const cv::Mat& gray, const TagFamilyHandle& family, int id,
+bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
+                        const TagFamilyHandle& family, int id,
                         const std::array<Eigen::Vector2d, 4>& seed, const AprilTagOptions& options,
                         std::array<Eigen::Vector2d, 4>& refined);
 
@@ -151,9 +162,14 @@ Pose predictPose(const Pose& last, const Pose* previous);
 Pose mirroredPlanarPose(const Pose& pose, const Eigen::Vector3d& centreTarget,
                         const Eigen::Vector3d& normalTarget);
 
-/// IPPE_SQUARE (OpenCV) on the four undistorted corners, both solutions, also solved with the
-/// corners turned by 90 degrees (OpenCV 4.6's rotation vectors are singular at 180 degrees).
-/// Writes up to 4 candidate tag->camera poses; returns how many. Allocates (OpenCV).
+/// IPPE_SQUARE (OpenCV) on the four undistorted corners, both solutions, solved four ways: as
+/// given, with the corners turned by 90 degrees, and both again for the tag frame turned half
+/// over about its x axis. OpenCV 4.6's rotation vectors are singular at 180 degrees, and a tag
+/// facing the camera is a rotation of 180 degrees whatever its roll (its z axis points away):
+/// turning it half over makes that rotation its roll, so one of the four solves is always far
+/// from the singularity. Writes up to kMaxIppeCandidates tag->camera poses; returns how many.
+/// Allocates (OpenCV).
+inline constexpr int kMaxIppeCandidates = 8;
 int ippeSquareCandidates(const std::array<Eigen::Vector2d, 4>& normalised, double sizeM,
                          Pose out[4]);
 

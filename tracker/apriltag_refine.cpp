@@ -11,6 +11,7 @@
 
 #include "tracker/apriltag_internal.h"
 #include "tracker/apriltag_pose.h"
+#include "tracker/distortion.h"
 
 namespace edgetrack {
 namespace {
@@ -91,11 +92,10 @@ bool intersect(const Line& a, const Line& b, Eigen::Vector2d& p) {
   return p.allFinite();
 }
 
-// Position along `n` (from q) of the edge of the requested polarity within +-range, found by
-// the largest gradient and then located by the area under the normalised profile, which is
-// exact for a box-filtered step (each pixel the mean over its footprint). NaN if none.
-double locateEdge(const cv::Mat& g, const Eigen::Vector2d& q, const Eigen::Vector2d& n,
-                  double range, double window, double polarity) {
+// Position along `n` (from q) of the largest gradient of the requested polarity within
+// +-range, on a half-pixel grid. NaN if there is none.
+double coarseEdge(const cv::Mat& g, const Eigen::Vector2d& q, const Eigen::Vector2d& n,
+                  double range, double polarity) {
   constexpr double kCoarse = 0.5;
   const int steps = std::min(kMaxProfile - 1, static_cast<int>(std::ceil(2 * range / kCoarse)));
   std::array<double, kMaxProfile + 2> v{};
@@ -115,28 +115,61 @@ double locateEdge(const cv::Mat& g, const Eigen::Vector2d& q, const Eigen::Vecto
     }
   }
   if (best < 0) return std::nan("");
-  const double peak = -range + best * kCoarse;
-  // Fine profile across the edge, +-window around the peak.
+  return -range + best * kCoarse;
+}
+
+// The grey levels either side of an edge: measured per sample, or given (`fixed`).
+struct EdgeLevels {
+  double lo = 0;  // the side the normal points away from
+  double hi = 0;
+  bool fixed = false;
+};
+
+// Position along `n` (from q) of the edge near `peak` (coarseEdge's), located by the area under
+// the profile normalised between the two levels, which is exact for a box-filtered step (each
+// pixel the mean over its footprint) and for any symmetric blur of one. NaN if none.
+//
+// The levels are read at the window's ends, where a blurred edge has not quite levelled off:
+// with the window off centre by a quarter pixel the two ends are biased unequally, and a
+// defocus of 0.7 px moved the edge by up to 0.08 px. Centred on the edge the two biases cancel,
+// so the window is re-centred on its own estimate: after one re-centring the worst case is
+// 0.006 px, after two 0.005 px (a 1-D model of sigma 0.7). With `levels.fixed` the levels are
+// not read but given (the grid fit's planes over the whole tag, which carry far less noise).
+double fineEdge(const cv::Mat& g, const Eigen::Vector2d& q, const Eigen::Vector2d& n, double peak,
+                double halfWidth, double polarity, int passes, EdgeLevels& levels) {
   constexpr double kFine = 0.25;
-  const int fine = static_cast<int>(std::round(2 * window / kFine));
+  const int fine = static_cast<int>(std::round(2 * halfWidth / kFine));
   if (fine < 4 || fine >= kMaxProfile) return std::nan("");
+  // The profile spans exactly +-window: a span of 2 x 2.2 px read in quarter pixels would end
+  // 0.1 px beyond one side, and the area formula below would put the edge 0.1 px off.
+  const double window = 0.5 * fine * kFine;
   std::array<double, kMaxProfile> f{};
-  for (int j = 0; j <= fine; ++j) {
-    const Eigen::Vector2d p = q + (peak - window + j * kFine) * n;
-    f[static_cast<std::size_t>(j)] = bilinear(g, p.x(), p.y());
+  double centre = peak;
+  double edge = peak;
+  for (int pass = 0; pass < passes; ++pass) {
+    for (int j = 0; j <= fine; ++j) {
+      const Eigen::Vector2d p = q + (centre - window + j * kFine) * n;
+      f[static_cast<std::size_t>(j)] = bilinear(g, p.x(), p.y());
+    }
+    if (!levels.fixed) {
+      levels.lo = 0.5 * (f[0] + f[1]);
+      levels.hi = 0.5 * (f[static_cast<std::size_t>(fine)] + f[static_cast<std::size_t>(fine - 1)]);
+    }
+    const double lo = levels.lo;
+    const double hi = levels.hi;
+    if (!(polarity * (hi - lo) >= kMinEdgeContrast)) return std::nan("");
+    double area = 0;  // trapezoid integral of the profile normalised to 0 (lo) .. 1 (hi)
+    for (int j = 0; j < fine; ++j) {
+      const double fa = (f[static_cast<std::size_t>(j)] - lo) / (hi - lo);
+      const double fb = (f[static_cast<std::size_t>(j + 1)] - lo) / (hi - lo);
+      area += 0.5 * (fa + fb) * kFine;
+    }
+    edge = centre + window - area;
+    // The edge sits within a pixel of the gradient's peak; anything else is not one edge (and
+    // re-centring further would read beyond the band the caller checked is in the image).
+    if (!(std::abs(edge - peak) <= 1.0)) return std::nan("");
+    centre = edge;
   }
-  const double lo = 0.5 * (f[0] + f[1]);
-  const double hi =
-      0.5 * (f[static_cast<std::size_t>(fine)] + f[static_cast<std::size_t>(fine - 1)]);
-  if (!(polarity * (hi - lo) >= kMinEdgeContrast)) return std::nan("");
-  double area = 0;  // trapezoid integral of the profile normalised to 0 (lo) .. 1 (hi)
-  for (int j = 0; j < fine; ++j) {
-    const double a = (f[static_cast<std::size_t>(j)] - lo) / (hi - lo);
-    const double b = (f[static_cast<std::size_t>(j + 1)] - lo) / (hi - lo);
-    area += 0.5 * (a + b) * kFine;
-  }
-  const double edge = peak + window - area;
-  if (!(std::abs(edge - peak) <= window)) return std::nan("");
   return edge;
 }
 
@@ -162,7 +195,277 @@ bool squareHomography(const std::array<Eigen::Vector2d, 4>& corners, Eigen::Matr
   return true;
 }
 
+// One edge sample of the tag's cell grid: where the edge was found (pixels, normalised by the
+// solve's frame) and the grid line it lies on (tag square coordinate `b` of x (axis 0) or y).
+struct GridSample {
+  Eigen::Vector2d m;
+  double b = 0;
+  uint8_t axis = 0;
+  uint8_t keep = 1;
+};
+
+constexpr int kMaxGridSamples = 768;  // ~70 KB of stack in all; near tags are thinned
+constexpr int kMaxGridCells = 12;     // cells across a pattern (tagStandard41h12: 9; 36h11: 10)
+constexpr int kMaxSamplesPerRun = 32;
+// Tags whose cells are smaller than this (pixels) get the whole-grid fit: 50 mm at ~0.8 m on.
+constexpr double kGridMaxCellPx = 7.0;
+
+Eigen::Vector2d applyH(const Eigen::Matrix3d& h, double x, double y) {
+  const Eigen::Vector3d p = h * Eigen::Vector3d(x, y, 1);
+  return p.head<2>() / p.z();
+}
+
 }  // namespace
+
+bool refineTagGrid(const cv::Mat& gray, const TagFamilyHandle& family, int id,
+                   const CameraModel& camera, std::array<Eigen::Vector2d, 4>& corners) {
+  if (gray.empty() || gray.type() != CV_8UC1 || id < 0 || id >= family.idCount()) return false;
+  // The grid is a homography of the undistorted (pinhole) image: fit there, sample the image
+  // through the lens model.
+  const bool distorted = camera.hasDistortion();
+  const auto toPinhole = [&](const Eigen::Vector2d& p) -> Eigen::Vector2d {
+    if (!distorted) return p;
+    const Eigen::Vector2d n = undistortFromPixel(camera, p);
+    return {camera.fx * n.x() + camera.cx, camera.fy * n.y() + camera.cy};
+  };
+  const auto toImage = [&](const Eigen::Vector2d& u) -> Eigen::Vector2d {
+    if (!distorted) return u;
+    return distortToPixel(camera,
+                          {(u.x() - camera.cx) / camera.fx, (u.y() - camera.cy) / camera.fy});
+  };
+  std::array<Eigen::Vector2d, 4> pinhole;
+  for (std::size_t k = 0; k < 4; ++k) pinhole[k] = toPinhole(corners[k]);
+  Eigen::Matrix3d h;
+  if (!squareHomography(pinhole, h)) return false;
+  const int wab = family.widthAtBorder();
+  const int tw = family.totalWidth();
+  const int start = (tw - wab) / 2;
+  // The whole printed pattern: for normal families the white ring is its outermost ring; what
+  // lies beyond (paper or not) is never used.
+  const int cLo = -start;
+  const int cHi = tw - start;  // exclusive
+  if (tw > kMaxGridCells) return false;
+  std::array<uint8_t, kMaxGridCells * kMaxGridCells> white{};
+  for (int cy = cLo; cy < cHi; ++cy) {
+    for (int cx = cLo; cx < cHi; ++cx) {
+      white[static_cast<std::size_t>((cy - cLo) * kMaxGridCells + (cx - cLo))] =
+          family.cellWhite(id, cx, cy) ? 1 : 0;
+    }
+  }
+  const auto isWhite = [&](int cx, int cy) {
+    return white[static_cast<std::size_t>((cy - cLo) * kMaxGridCells + (cx - cLo))] != 0;
+  };
+  const double unit = 2.0 / wab;  // one cell in square coordinates
+  // Normalised pixels for the solve: centred on the tag, about +-1 across it.
+  const Eigen::Vector2d centre = 0.25 * (pinhole[0] + pinhole[1] + pinhole[2] + pinhole[3]);
+  const double scale = 0.25 * ((pinhole[1] - pinhole[0]).norm() + (pinhole[2] - pinhole[1]).norm() +
+                               (pinhole[3] - pinhole[2]).norm() + (pinhole[0] - pinhole[3]).norm());
+  if (!(scale > 8)) return false;
+  const double half = 0.5 * scale;
+
+  std::array<GridSample, kMaxGridSamples> samples;
+  std::array<double, kMaxGridSamples> offsets{};
+  std::array<Eigen::Vector2d, kMaxGridSamples> bases;
+  std::array<Eigen::Vector2d, kMaxGridSamples> normals;
+  std::array<double, kMaxGridSamples> windows{};
+  std::array<int8_t, kMaxGridSamples> polarities{};
+  int count = 0;
+  // Every boundary between two cells of different colour, both inside the pattern, taken as
+  // runs: consecutive cell sides on one grid line with the same colours either side are one
+  // straight edge, sampled all along except near its two ends, where the cells beyond the run
+  // blur in (a defocus and a motion blur together reach ~2 px).
+  // Two passes: the first counts the samples the runs want, the second thins them evenly when a
+  // near tag wants more than the fixed storage holds (so both axes keep their share).
+  constexpr double kRunEndMarginPx = 2.0;
+  int wanted = 0;
+  std::array<int, 2> perAxis{};
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int axis = 0; axis < 2; ++axis) {
+      for (int i = cLo + 1; i < cHi; ++i) {  // the line between cells i-1 and i
+        const double b = -1 + i * unit;
+        const auto at = [&](double across, double along) {  // in the image
+          return toImage(axis == 0 ? applyH(h, across, along) : applyH(h, along, across));
+        };
+        const auto colours = [&](int j) {  // 0: same colour; 1: white after; 2: white before
+          const bool before = axis == 0 ? isWhite(i - 1, j) : isWhite(j, i - 1);
+          const bool after = axis == 0 ? isWhite(i, j) : isWhite(j, i);
+          return before == after ? 0 : (after ? 1 : 2);
+        };
+        for (int j = cLo; j < cHi;) {
+          const int kind = colours(j);
+          int end = j + 1;
+          while (end < cHi && colours(end) == kind) ++end;
+          const int first = j;
+          j = end;
+          if (kind == 0) continue;
+          const double a0 = -1 + first * unit;
+          const double a1 = -1 + end * unit;
+          const Eigen::Vector2d e0 = at(b, a0);
+          const Eigen::Vector2d e1 = at(b, a1);
+          const double length = (e1 - e0).norm();
+          // The two cells either side, measured across: the window must stay inside them.
+          const double mid = 0.5 * (a0 + a1);
+          const Eigen::Vector2d pm = at(b, mid);
+          const double cellAcross =
+              std::min((at(b - unit, mid) - pm).norm(), (at(b + unit, mid) - pm).norm());
+          if (!(cellAcross >= 3.0)) continue;
+          const double window = std::clamp(0.45 * cellAcross, 1.0, 2.5);
+          // Cell corners blur further in on larger cells (the renderer's and a real lens's blur
+          // scale with the image of the cell): keep a third of a cell clear, at least 2 px.
+          const double endMargin = std::max(kRunEndMarginPx, length / (end - first) / 3);
+          const double usable = length - 2 * endMargin;
+          if (!(usable > 0.5)) continue;
+          int n = std::clamp(static_cast<int>(usable), 1, kMaxSamplesPerRun);
+          if (pass == 0) {
+            wanted += n;
+            continue;
+          }
+          if (wanted > kMaxGridSamples) n = std::max(1, n * kMaxGridSamples / wanted);
+          for (int k = 0; k < n && count < kMaxGridSamples; ++k) {
+            const double along = a0 + (a1 - a0) * (endMargin + usable * (k + 0.5) / n) / length;
+            const Eigen::Vector2d p = at(b, along);
+            Eigen::Vector2d t = at(b, along + 0.01 * unit) - at(b, along - 0.01 * unit);
+            if (!(t.norm() > 0)) continue;
+            t.normalize();
+            Eigen::Vector2d nrm(t.y(), -t.x());
+            if (nrm.dot(at(b + 0.01 * unit, along) - p) < 0) nrm = -nrm;  // towards cell i
+            if (!inside(gray, p + (window + 3.5) * nrm, 1) ||
+                !inside(gray, p - (window + 3.5) * nrm, 1)) {
+              continue;
+            }
+            const auto c = static_cast<std::size_t>(count);
+            bases[c] = p;
+            normals[c] = nrm;
+            windows[c] = window;
+            polarities[c] = kind == 1 ? 1 : -1;  // grey rises towards cell i when it is white
+            samples[c].b = b;
+            samples[c].axis = static_cast<uint8_t>(axis);
+            ++perAxis[static_cast<std::size_t>(axis)];
+            ++count;
+          }
+        }
+      }
+    }
+  }
+  if (perAxis[0] < 8 || perAxis[1] < 8) return false;
+  // First round: each sample with its own levels. Then the dark and the bright level as planes
+  // over the tag (lighting, vignetting and the lens's change of pixel area grade them across
+  // it: at the frame's edge a mean level moved edges by 0.08 px), which carry far less noise
+  // than the two pixels' worth each sample reads at its window's ends.
+  Eigen::Matrix3d darkA = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d brightA = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d darkB = Eigen::Vector3d::Zero();
+  Eigen::Vector3d brightB = Eigen::Vector3d::Zero();
+  int measured = 0;
+  for (int i = 0; i < count; ++i) {
+    const auto c = static_cast<std::size_t>(i);
+    EdgeLevels levels;
+    const double s =
+        fineEdge(gray, bases[c], normals[c], 0.0, windows[c], polarities[c], 3, levels);
+    samples[c].keep = std::isnan(s) ? 0 : 1;
+    if (samples[c].keep == 0) continue;
+    offsets[c] = s;
+    const Eigen::Vector3d x(1, (bases[c].x() - centre.x()) / half,
+                            (bases[c].y() - centre.y()) / half);
+    const double dark = polarities[c] > 0 ? levels.lo : levels.hi;
+    const double bright = polarities[c] > 0 ? levels.hi : levels.lo;
+    darkA += x * x.transpose();
+    darkB += x * dark;
+    brightA += x * x.transpose();
+    brightB += x * bright;
+    ++measured;
+  }
+  if (measured < 16) return false;
+  const Eigen::Vector3d darkPlane = darkA.ldlt().solve(darkB);
+  const Eigen::Vector3d brightPlane = brightA.ldlt().solve(brightB);
+  if (!darkPlane.allFinite() || !brightPlane.allFinite()) return false;
+  int used = 0;
+  for (int i = 0; i < count; ++i) {
+    const auto c = static_cast<std::size_t>(i);
+    if (samples[c].keep == 0) continue;
+    const Eigen::Vector3d x(1, (bases[c].x() - centre.x()) / half,
+                            (bases[c].y() - centre.y()) / half);
+    const double dark = darkPlane.dot(x);
+    const double bright = brightPlane.dot(x);
+    EdgeLevels shared;
+    shared.fixed = true;
+    shared.lo = polarities[c] > 0 ? dark : bright;
+    shared.hi = polarities[c] > 0 ? bright : dark;
+    const double s =
+        fineEdge(gray, bases[c], normals[c], offsets[c], windows[c], polarities[c], 2, shared);
+    if (std::isnan(s) || !(std::abs(s) <= 1.0)) {
+      samples[c].keep = 0;
+      continue;
+    }
+    samples[c].m = (toPinhole(bases[c] + s * normals[c]) - centre) / half;
+    ++used;
+  }
+  if (used < 16) return false;
+
+  // G maps normalised pixels to square coordinates (g33 = 1). Each sample says its grid
+  // coordinate is b: (g1 - b g3) . m = 0, linear in G; weighted by 1 / (g3 . m)^2 it is the
+  // error in square coordinates, so the solve is re-weighted from the last estimate.
+  Eigen::Matrix3d toNorm;
+  toNorm << 1 / half, 0, -centre.x() / half, 0, 1 / half, -centre.y() / half, 0, 0, 1;
+  Eigen::Matrix3d g = (toNorm * h).inverse();
+  if (!g.allFinite() || std::abs(g(2, 2)) < 1e-12) return false;
+  g /= g(2, 2);
+  for (int iteration = 0; iteration < 4; ++iteration) {
+    Eigen::Matrix<double, 8, 8> ata = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix<double, 8, 1> atb = Eigen::Matrix<double, 8, 1>::Zero();
+    for (int i = 0; i < count; ++i) {
+      const GridSample& q = samples[static_cast<std::size_t>(i)];
+      if (q.keep == 0) continue;
+      const double w3 = g(2, 0) * q.m.x() + g(2, 1) * q.m.y() + 1;
+      if (!(std::abs(w3) > 1e-9)) return false;
+      Eigen::Matrix<double, 8, 1> row;
+      if (q.axis == 0) {
+        row << q.m.x(), q.m.y(), 1, 0, 0, 0, -q.b * q.m.x(), -q.b * q.m.y();
+      } else {
+        row << 0, 0, 0, q.m.x(), q.m.y(), 1, -q.b * q.m.x(), -q.b * q.m.y();
+      }
+      const double w = 1 / (w3 * w3);
+      ata += w * row * row.transpose();
+      atb += w * row * q.b;
+    }
+    const Eigen::Matrix<double, 8, 1> sol = ata.ldlt().solve(atb);
+    if (!sol.allFinite()) return false;
+    g << sol(0), sol(1), sol(2), sol(3), sol(4), sol(5), sol(6), sol(7), 1;
+    if (iteration == 1) {
+      // Drop samples far off the grid (a blemish, a bit misread by blur): residuals in pixels.
+      double sum2 = 0;
+      int n = 0;
+      std::array<double, kMaxGridSamples> r{};
+      for (int i = 0; i < count; ++i) {
+        const auto c = static_cast<std::size_t>(i);
+        const GridSample& q = samples[c];
+        if (q.keep == 0) continue;
+        const Eigen::Vector3d t = g * Eigen::Vector3d(q.m.x(), q.m.y(), 1);
+        const double coord = (q.axis == 0 ? t.x() : t.y()) / t.z();
+        r[c] = (coord - q.b) * 0.5 * scale;  // square units -> pixels, roughly
+        sum2 += r[c] * r[c];
+        ++n;
+      }
+      const double limit = std::max(0.3, 3.0 * std::sqrt(sum2 / std::max(n, 1)));
+      for (int i = 0; i < count; ++i) {
+        const auto c = static_cast<std::size_t>(i);
+        if (samples[c].keep != 0 && std::abs(r[c]) > limit) samples[c].keep = 0;
+      }
+    }
+  }
+  const Eigen::Matrix3d hNew = toNorm.inverse() * g.inverse();
+  static constexpr double kSquare[4][2] = {{-1, 1}, {1, 1}, {1, -1}, {-1, -1}};
+  std::array<Eigen::Vector2d, 4> out;
+  for (int k = 0; k < 4; ++k) {
+    out[static_cast<std::size_t>(k)] = toImage(applyH(hNew, kSquare[k][0], kSquare[k][1]));
+    if (!out[static_cast<std::size_t>(k)].allFinite()) return false;
+    // The outer edges put the corners within a few hundredths of a pixel already.
+    if (!((out[static_cast<std::size_t>(k)] - corners[static_cast<std::size_t>(k)]).norm() <= 0.5))
+      return false;
+  }
+  corners = out;
+  return true;
+}
 
 bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
                       const std::array<Eigen::Vector2d, 4>& predicted, double searchPx,
@@ -197,7 +500,7 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
     if (!(usable >= 4)) return false;
     const int samples = std::clamp(static_cast<int>(usable), 4, kMaxEdgeSamples);
     // The whole search band must be inside the image: bilinear() does not check.
-    const double reach = range + window + 1.0;
+    const double reach = range + window + 2.5;  // fineEdge moves up to 2 px off the peak
     if (!inside(gray, a + reach * n, 1) || !inside(gray, a - reach * n, 1) ||
         !inside(gray, b + reach * n, 1) || !inside(gray, b - reach * n, 1)) {
       return false;
@@ -207,7 +510,10 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
     for (int i = 0; i < samples; ++i) {
       const double t = clear + usable * (i + 0.5) / samples;
       const Eigen::Vector2d q = a + t * d;
-      const double s = locateEdge(gray, q, n, range, window, polarity);
+      const double peak = coarseEdge(gray, q, n, range, polarity);
+      if (std::isnan(peak)) continue;
+      EdgeLevels levels;
+      const double s = fineEdge(gray, q, n, peak, window, polarity, 2, levels);
       if (std::isnan(s)) continue;
       pts[static_cast<std::size_t>(found++)] = q + s * n;
     }
@@ -283,7 +589,8 @@ int tagCodeMismatches(const cv::Mat& gray, const TagFamilyHandle& family, int id
   return wrong;
 }
 
-bool refineAndVerifyTag(const cv::Mat& gray, const TagFamilyHandle& family, int id,
+bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
+                        const TagFamilyHandle& family, int id,
                         const std::array<Eigen::Vector2d, 4>& seed, const AprilTagOptions& options,
                         std::array<Eigen::Vector2d, 4>& refined) {
   const double cellPx = tagCellPx(seed, family.widthAtBorder());
@@ -295,7 +602,14 @@ bool refineAndVerifyTag(const cv::Mat& gray, const TagFamilyHandle& family, int 
   if (nearImageBorder(refined, gray.cols, gray.rows, options.borderMarginPx)) return false;
   const int wrong =
       tagCodeMismatches(gray, family, id, refined, options.minWhiteBlackDiff + kMinCodeContrast);
-  return wrong >= 0 && wrong <= options.maxHamming;
+  if (!(wrong >= 0 && wrong <= options.maxHamming)) return false;
+  // The code read right, so every cell's colour is known: on small tags, where the four outer
+  // edges are short and noise dominates, fit the whole cell grid (at 1 m a 50 mm tag's position
+  // error under the realistic camera went from 0.9 to 0.5 mm). On larger cells the outer edges
+  // are already good to a few thousandths of a pixel, and the inner edges of a tilted tag agreed
+  // with them only to ~0.01 px on rendered cubes, which cost up to 0.4 degree: not worth it.
+  if (cellPx < kGridMaxCellPx) refineTagGrid(gray, family, id, camera, refined);
+  return true;
 }
 
 bool nearImageBorder(const std::array<Eigen::Vector2d, 4>& corners, int width, int height,
@@ -349,13 +663,27 @@ int ippeSquareCandidates(const std::array<Eigen::Vector2d, 4>& normalised, doubl
   std::vector<cv::Mat> tvecs;
   const cv::Matx33d k = cv::Matx33d::eye();
   int good = 0;
-  for (int attempt = 0; attempt < 2; ++attempt) {
+  // A square seen exactly face-on makes OpenCV 4.6's IPPE return NaN (its tilt direction is
+  // 0/0); the exact corners of a rendered tag at the image centre do that. Then it is solved
+  // again with the corners moved by a millionth (~0.001 px): the candidates are only starts,
+  // refined against the real corners afterwards.
+  static constexpr double kJitter[4][2] = {{1e-6, 0}, {0, 1e-6}, {0, 0}, {-1e-6, 0}};
+  for (int attempt = 0; attempt < 8 && (attempt < 4 || good == 0); ++attempt) {
+    const bool jitter = attempt >= 4;
     // Turned: corner k fed as corner k+1. IPPE_SQUARE insists on its corner order, so the
     // square is turned by feeding the image points shifted; the solved pose T' maps tag corner
     // k onto image corner k+1, i.e. T' = T Rz(-90): T = T' Rz(90).
+    // Half over (attempts 2, 3): corner k fed as corner 3-k, i.e. the tag's y axis flipped and,
+    // to stay a rotation, its z axis too: T' = T Rx(180), so T = T' Rx(180).
+    const bool turned = (attempt & 1) != 0;
+    const bool halfOver = (attempt & 2) != 0;
     for (int c = 0; c < 4; ++c) {
-      const Eigen::Vector2d& p = normalised[static_cast<std::size_t>((c + attempt) & 3)];
-      image[static_cast<std::size_t>(c)] = {p.x(), p.y()};
+      const int fed = (c + (turned ? 1 : 0)) & 3;
+      const int corner = halfOver ? 3 - fed : fed;
+      const Eigen::Vector2d& p = normalised[static_cast<std::size_t>(corner)];
+      const double dx = jitter ? kJitter[corner][0] : 0.0;
+      const double dy = jitter ? kJitter[corner][1] : 0.0;
+      image[static_cast<std::size_t>(c)] = {p.x() + dx, p.y() + dy};
     }
     rvecs.clear();
     tvecs.clear();
@@ -366,17 +694,17 @@ int ippeSquareCandidates(const std::array<Eigen::Vector2d, 4>& normalised, doubl
     } catch (const cv::Exception&) {
       solutions = 0;
     }
-    for (int s = 0; s < std::min(solutions, 2); ++s) {
+    for (int s = 0; s < std::min(solutions, 2) && good < kMaxIppeCandidates; ++s) {
       cv::Vec3d rv, tv;
       rvecs[static_cast<std::size_t>(s)].convertTo(rv, CV_64F);
       tvecs[static_cast<std::size_t>(s)].convertTo(tv, CV_64F);
       if (!(cv::norm(rv) <= std::numbers::pi + 1e-6) || !std::isfinite(cv::norm(tv))) continue;
       Pose p = Pose::fromRvecTvec(rv.val, tv.val);
-      if (attempt == 1) {
-        p.orientation = (p.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(
-                                             std::numbers::pi / 2, Eigen::Vector3d::UnitZ())))
-                            .normalized();
-      }
+      // T = T' Rz(90) (turned), T' Rx(180) (half over), T' Rz(90) Rx(180) (both).
+      Eigen::Quaterniond fix = Eigen::Quaterniond::Identity();
+      if (turned) fix = Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ());
+      if (halfOver) fix = fix * Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX());
+      p.orientation = (p.orientation * fix).normalized();
       out[good++] = p;
     }
   }

@@ -125,7 +125,7 @@ bool AprilTagTracker::track(const cv::Mat& gray, const CameraModel& camera,
   std::array<Eigen::Vector2d, 4> corners;
   if (!projectTagCorners(camera, predicted, points_, corners)) return false;
   std::array<Eigen::Vector2d, 4> refined;
-  if (!refineAndVerifyTag(gray, *impl_.family, tagId_, corners, impl_.options, refined))
+  if (!refineAndVerifyTag(gray, camera, *impl_.family, tagId_, corners, impl_.options, refined))
     return false;
   return finish(camera, refined, &predicted, out);
 }
@@ -141,14 +141,14 @@ bool AprilTagTracker::acquire(const cv::Mat& gray, const CameraModel& camera,
     // libapriltag's corners are good to ~0.3 px at decimate 2; its edges refined here are good
     // to a few hundredths. Where that fails the detector's own corners stand.
     const bool polished =
-        refineAndVerifyTag(gray, *impl_.family, tagId_, d->corners, impl_.options, refined);
+        refineAndVerifyTag(gray, camera, *impl_.family, tagId_, d->corners, impl_.options, refined);
     return finish(camera, polished ? refined : d->corners, nullptr, out);
   }
   out.flags |= obsflags::kSearchPending;
   // A late detection from a frame or two ago: refine it here like a prediction.
   const TagDetection* d = r.stale != nullptr ? r.stale->find(tagId_) : nullptr;
   if (d == nullptr) return false;
-  if (!refineAndVerifyTag(gray, *impl_.family, tagId_, d->corners, impl_.options, refined))
+  if (!refineAndVerifyTag(gray, camera, *impl_.family, tagId_, d->corners, impl_.options, refined))
     return false;
   if (!finish(camera, refined, nullptr, out)) return false;
   out.flags &= ~obsflags::kSearchPending;  // found after all, from the late result

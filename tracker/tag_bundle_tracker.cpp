@@ -83,7 +83,8 @@ class TagBundleTracker final : public TargetTracker {
     ++usedCount_;
   }
   /// Refines `seed` locally and checks the code of layout tag t; uses the tag if it passes.
-  bool refineAndUse(const cv::Mat& gray, int t, const std::array<Eigen::Vector2d, 4>& seed);
+  bool refineAndUse(const cv::Mat& gray, const CameraModel& camera, int t,
+                    const std::array<Eigen::Vector2d, 4>& seed);
   bool track(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out);
   bool acquire(const cv::Mat& gray, const CameraModel& camera,
                std::chrono::steady_clock::time_point deadline, TargetObservation& out);
@@ -176,11 +177,12 @@ void TagBundleTracker::process(const cv::Mat& gray, const CameraModel& camera,
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
 }
 
-bool TagBundleTracker::refineAndUse(const cv::Mat& gray, int t,
+bool TagBundleTracker::refineAndUse(const cv::Mat& gray, const CameraModel& camera, int t,
                                     const std::array<Eigen::Vector2d, 4>& seed) {
   std::array<Eigen::Vector2d, 4> refined;
-  if (!refineAndVerifyTag(gray, *impl_.family, layout_.tags[static_cast<std::size_t>(t)].tagId,
-                          seed, impl_.options, refined)) {
+  if (!refineAndVerifyTag(gray, camera, *impl_.family,
+                          layout_.tags[static_cast<std::size_t>(t)].tagId, seed, impl_.options,
+                          refined)) {
     return false;
   }
   use(t, refined);
@@ -203,7 +205,7 @@ bool TagBundleTracker::track(const cv::Mat& gray, const CameraModel& camera,
     if (!(facing > minFacing)) continue;
     std::array<Eigen::Vector2d, 4> seed;
     if (!projectPoints(camera, predicted, object_[t].data(), 4, seed.data())) continue;
-    if (!refineAndUse(gray, static_cast<int>(t), seed) && facing > 0.5) missed = true;
+    if (!refineAndUse(gray, camera, static_cast<int>(t), seed) && facing > 0.5) missed = true;
   }
   // Faces turning into view are found by the shared full detection, run on its worker while
   // tracking carries on: a frame never waits for it here.
@@ -223,7 +225,7 @@ bool TagBundleTracker::track(const cv::Mat& gray, const CameraModel& camera,
       const TagDetection& d = set->tags[static_cast<std::size_t>(i)];
       const int t = layoutIndex(d.id);
       // Fresh or from an older frame, the detection is refined here before it is used.
-      if (t >= 0 && !isUsed(t)) refineAndUse(gray, t, d.corners);
+      if (t >= 0 && !isUsed(t)) refineAndUse(gray, camera, t, d.corners);
     }
   }
   if (usedCount_ == 0) return false;
@@ -242,7 +244,7 @@ bool TagBundleTracker::acquire(const cv::Mat& gray, const CameraModel& camera,
       const TagDetection& d = r.fresh->tags[static_cast<std::size_t>(i)];
       const int t = layoutIndex(d.id);
       // Polished like a tracked tag; where that fails libapriltag's corners stand.
-      if (t >= 0 && !refineAndUse(gray, t, d.corners)) use(t, d.corners);
+      if (t >= 0 && !refineAndUse(gray, camera, t, d.corners)) use(t, d.corners);
     }
     return usedCount_ > 0 && solve(camera, nullptr, out);
   }
@@ -251,7 +253,7 @@ bool TagBundleTracker::acquire(const cv::Mat& gray, const CameraModel& camera,
   for (int i = 0; i < r.stale->count; ++i) {
     const TagDetection& d = r.stale->tags[static_cast<std::size_t>(i)];
     const int t = layoutIndex(d.id);
-    if (t >= 0) refineAndUse(gray, t, d.corners);
+    if (t >= 0) refineAndUse(gray, camera, t, d.corners);
   }
   if (usedCount_ == 0 || !solve(camera, nullptr, out)) return false;
   out.flags &= ~obsflags::kSearchPending;
@@ -307,7 +309,7 @@ bool TagBundleTracker::solveOnce(const CameraModel& camera, const Pose* warm,
         normalised[static_cast<std::size_t>(k)] = undistortFromPixel(
             camera, corners_[static_cast<std::size_t>(o)][static_cast<std::size_t>(k)]);
       }
-      Pose tagPoses[4];
+      Pose tagPoses[kMaxIppeCandidates];
       const int m = ippeSquareCandidates(normalised, layout_.tags[t].sizeM, tagPoses);
       const Eigen::Isometry3d objectToTag = layout_.tags[t].tagToObject.isometry().inverse();
       for (int s = 0; s < m && c < kMaxPoseCandidates; ++s) {

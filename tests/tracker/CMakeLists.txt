@@ -28,6 +28,8 @@ edgetrack_add_test(tracker_tag_image_test SOURCES tag_image_test.cpp
                    LIBS edgetrack_tag_image_test_support LABEL tracker)
 edgetrack_add_test(tracker_apriltag_test SOURCES apriltag_test.cpp
                    LIBS edgetrack_tag_image_test_support LABEL tracker)
+edgetrack_add_test(tracker_apriltag_rendered_test SOURCES apriltag_rendered_test.cpp
+                   LIBS edgetrack_tracker edgetrack_sim LABEL tracker)
 edgetrack_add_test(tracker_tag_bundle_test SOURCES tag_bundle_test.cpp
                    LIBS edgetrack_tag_image_test_support LABEL tracker)
 # Interposes malloc (apps/common/alloc_counter.h): its own binary.

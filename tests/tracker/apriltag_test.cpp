@@ -531,5 +531,50 @@ TEST(AprilTagFalseDetectionTest, NoDetectionsInNoiseClutterOrBlankFrames) {
               static_cast<unsigned long>(c.rejectedBorder));
 }
 
+// A defocused camera spreads each edge over a few pixels. The edge fit reads the two grey levels
+// at the ends of its window; with the window a quarter pixel off the edge the two ends have not
+// levelled off equally, and before the window was re-centred on the edge this put corners
+// 0.04 px (sigma 0.7) to 0.09 px (sigma 1.0) off, which at 1 m is a millimetre in depth.
+TEST(AprilTagEdgeTest, EdgeFitIsUnbiasedUnderDefocus) {
+  const CameraModel camera = hdCamera();
+  const auto family = TagFamilyHandle::create(TagFamily::kTag36h11);
+  ASSERT_NE(family, nullptr);
+  std::array<Eigen::Vector3d, 4> pts;
+  for (int k = 0; k < 4; ++k) pts[static_cast<std::size_t>(k)] = tagCorner(k, 0.05);
+  test::TagImageOptions options;
+  options.supersample = 32;  // edges exact to ~1/64 px
+  for (double sigma : {0.0, 0.7, 1.0}) {
+    double sum2 = 0;
+    int n = 0;
+    double sizeError = 0;
+    constexpr int kPoses = 12;
+    for (int i = 0; i < kPoses; ++i) {
+      // 50 mm at 1 m (47 px across), moved by fractions of a pixel and rolled a little.
+      Pose pose = tagPoseFacing(1.0, {(i % 4) * 3.0 * kDeg, 0, 0});
+      pose.positionM += Eigen::Vector3d(0.00013 * i, 0.00007 * i, 0);
+      cv::Mat image = renderTags({tagAt(0, pose)}, camera, options);
+      if (sigma > 0) cv::GaussianBlur(image, image, cv::Size(), sigma, sigma);
+      std::array<Eigen::Vector2d, 4> truth;
+      ASSERT_TRUE(projectTagCorners(camera, pose, pts, truth));
+      std::array<Eigen::Vector2d, 4> seed = truth;
+      for (Eigen::Vector2d& c : seed) c += Eigen::Vector2d(0.3, -0.2);
+      std::array<Eigen::Vector2d, 4> refined;
+      ASSERT_TRUE(refineTagCorners(image, *family, seed, 4.0, refined)) << sigma << " " << i;
+      for (std::size_t k = 0; k < 4; ++k) {
+        sum2 += (refined[k] - truth[k]).squaredNorm();
+        ++n;
+        sizeError +=
+            ((refined[(k + 1) & 3] - refined[k]).norm() - (truth[(k + 1) & 3] - truth[k]).norm()) /
+            4;
+      }
+    }
+    const double rms = std::sqrt(sum2 / n);
+    std::printf("figures: defocus sigma %.1f px: corner RMS %.4f px, mean side error %+.4f px\n",
+                sigma, rms, sizeError / kPoses);
+    EXPECT_LT(rms, 0.015) << "sigma " << sigma;
+    EXPECT_LT(std::abs(sizeError / kPoses), 0.015) << "sigma " << sigma;
+  }
+}
+
 }  // namespace
 }  // namespace edgetrack

@@ -1,0 +1,117 @@
+// SPDX-License-Identifier: Apache-2.0
+// Tag corner refinement on frames from sim_source's renderer, with and without lens distortion.
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "common/tag_layout.h"
+#include "sim_source/renderer.h"
+#include "tracker/apriltag_family.h"
+#include "tracker/apriltag_internal.h"
+#include "tracker/apriltag_pose.h"
+#include "tracker/distortion.h"
+
+namespace edgetrack {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180;
+constexpr double kSizeM = 0.05;
+
+struct CornerErrors {
+  double outerRms = 0;  // refineTagCorners alone (the four outer edges)
+  double gridRms = 0;   // then refineTagGrid (every edge of the cell grid)
+  int tags = 0;
+};
+
+class AprilTagRenderedTest : public ::testing::TestWithParam<bool> {
+ protected:
+  void SetUp() override {
+    camera_ = CameraModel::fromVerticalFov(1920, 1080, 60);
+    if (GetParam()) camera_.distortion = {-0.12, 0.02, 0.0005, -0.0003, 0.0};
+    std::string error;
+    renderer_ = Renderer::create(camera_, &error);
+    ASSERT_NE(renderer_, nullptr) << error;
+    family_ = TagFamilyHandle::create(TagFamily::kTag36h11);
+    ASSERT_NE(family_, nullptr);
+    image_.create(camera_.height, camera_.width, CV_8UC1);
+  }
+
+  // A 50 mm tag at 1 m (47 px across), facing the camera, its centre at pixel (u, v).
+  CornerErrors measure(const std::vector<std::array<double, 2>>& places) {
+    CornerErrors e;
+    double outer2 = 0, grid2 = 0;
+    std::array<Eigen::Vector3d, 4> pts;
+    for (int k = 0; k < 4; ++k) pts[static_cast<std::size_t>(k)] = tagCorner(k, kSizeM);
+    for (const auto& [u, v] : places) {
+      const Eigen::Vector2d ray = undistortFromPixelForTest(u, v);
+      Pose pose;
+      pose.orientation = orientationFromRollPitchYaw({0.1, 0, 0});
+      pose.positionM = Eigen::Vector3d(ray.x(), ray.y(), 1.0);
+      Scene scene;
+      scene.count = 1;
+      scene.targets[0].id = 1;
+      scene.targets[0].kind = PatternKind::kAprilTag;
+      scene.targets[0].tag = {TagFamily::kTag36h11, 0, kSizeM, 0.075};
+      scene.targets[0].pose = pose;
+      EXPECT_EQ(renderer_->render(scene, PixelFormat::kGray8, image_.data, camera_.width), 0);
+      std::array<Eigen::Vector2d, 4> truth;
+      EXPECT_TRUE(projectTagCorners(camera_, pose, pts, truth));
+      std::array<Eigen::Vector2d, 4> seed = truth;
+      for (Eigen::Vector2d& c : seed) c += Eigen::Vector2d(0.3, -0.2);
+      std::array<Eigen::Vector2d, 4> outer;
+      if (!refineTagCorners(image_, *family_, seed, 4.0, outer)) {
+        ADD_FAILURE() << "outer edges not refined at " << u << ", " << v;
+        continue;
+      }
+      std::array<Eigen::Vector2d, 4> grid = outer;
+      if (!refineTagGrid(image_, *family_, 0, camera_, grid)) {
+        ADD_FAILURE() << "grid not refined at " << u << ", " << v;
+        continue;
+      }
+      for (std::size_t k = 0; k < 4; ++k) {
+        outer2 += (outer[k] - truth[k]).squaredNorm();
+        grid2 += (grid[k] - truth[k]).squaredNorm();
+      }
+      ++e.tags;
+    }
+    if (e.tags > 0) {
+      e.outerRms = std::sqrt(outer2 / (4 * e.tags));
+      e.gridRms = std::sqrt(grid2 / (4 * e.tags));
+    }
+    return e;
+  }
+
+  Eigen::Vector2d undistortFromPixelForTest(double u, double v) const {
+    return undistortFromPixel(camera_, {u, v});
+  }
+
+  CameraModel camera_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<TagFamilyHandle> family_;
+  cv::Mat image_;
+};
+
+TEST_P(AprilTagRenderedTest, GridCornersAreExactAcrossTheFrame) {
+  std::vector<std::array<double, 2>> places;
+  for (double u : {80.0, 420.0, 780.5, 1140.25, 1500.0, 1840.0}) {
+    for (double v : {80.0, 300.5, 540.25, 780.0, 1000.0}) places.push_back({u, v});
+  }
+  const CornerErrors e = measure(places);
+  ASSERT_EQ(e.tags, static_cast<int>(places.size()));
+  std::printf(
+      "figures: %s, 50 mm at 1 m, %d places: corner RMS outer edges %.4f px, grid %.4f px\n",
+      GetParam() ? "distorted" : "pinhole", e.tags, e.outerRms, e.gridRms);
+  EXPECT_LT(e.gridRms, 0.02);
+  EXPECT_LE(e.gridRms, e.outerRms * 1.25);
+}
+
+INSTANTIATE_TEST_SUITE_P(Lens, AprilTagRenderedTest, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& p) {
+                           return p.param ? std::string("Distorted") : std::string("Pinhole");
+                         });
+
+}  // namespace
+}  // namespace edgetrack
