@@ -125,6 +125,53 @@ TEST_F(GridRefinerTest, BeatsCornerSubPixTenfold) {
   EXPECT_LT(gridSum, subPixSum / 10);
 }
 
+// A defocused lens blurs each edge symmetrically, so the edge (and the corner) stays where it
+// was; the refiner must not move it. The band across an edge is a few pixels wide on small
+// squares, so a blurred edge has not levelled off at the band's ends: read there, the two levels
+// are biased unequally whenever the band is off-centre from the edge, which moves the corners of
+// far boards (half-band 2 px) by ~0.01 px RMS at sigma 1 (sharp: under 0.001 px).
+TEST_F(GridRefinerTest, DefocusBlurDoesNotMoveTheCorners) {
+  struct View {
+    double distanceM;
+    RollPitchYaw angles;
+  };
+  const View views[] = {
+      {0.3, {20 * kDeg, 25 * kDeg, 30 * kDeg}}, {0.5, {3 * kDeg, -4 * kDeg, 2 * kDeg}},
+      {0.6, {-5 * kDeg, 10 * kDeg, -3 * kDeg}}, {0.6, {10 * kDeg, 15 * kDeg, 25 * kDeg}},
+      {0.7, {5 * kDeg, 5 * kDeg, 4 * kDeg}},    {0.75, {-8 * kDeg, 3 * kDeg, -6 * kDeg}}};
+  const double sigmas[] = {0.0, 0.7, 1.0};
+  double rms[3] = {};
+  cv::Mat blurred, level;
+  for (int k = 0; k < 3; ++k) {
+    double sum = 0;
+    for (const View& v : views) {
+      const auto truth = render(v.distanceM, v.angles);
+      if (sigmas[k] > 0) {
+        // In float, as the synthetic camera's sensor model does: OpenCV then sizes the kernel to
+        // +-4 sigma (on 8-bit images +-3 sigma, which cuts sigma 0.7 at +-2 px).
+        image_.convertTo(level, CV_32F);
+        cv::GaussianBlur(level, level, cv::Size(), sigmas[k], sigmas[k], cv::BORDER_REPLICATE);
+        level.convertTo(blurred, CV_8U);
+      } else {
+        image_.copyTo(blurred);
+      }
+      auto corners = perturbed(truth, 0.1);
+      ASSERT_TRUE(dut_.refine(blurred, camera_, corners)) << v.distanceM << " sigma " << sigmas[k];
+      sum += std::pow(rmsError(corners, truth), 2);
+    }
+    rms[k] = std::sqrt(sum / std::size(views));
+  }
+  std::printf(
+      "[  figures ] corner RMS error over %zu views at 0.3-0.75 m, defocus sigma 0 / 0.7 / 1.0 px: "
+      "%.4f / %.4f / %.4f px\n",
+      std::size(views), rms[0], rms[1], rms[2]);
+  // Measured: 0.0006 / 0.0052 / 0.0126 px. Blur multiplies the error by 10-20 but it stays far
+  // under cornerSubPix's 0.05 px; these bounds catch a refiner that blur throws off altogether.
+  EXPECT_LT(rms[0], 0.002);
+  EXPECT_LT(rms[1], 0.01);
+  EXPECT_LT(rms[2], 0.02);
+}
+
 TEST_F(GridRefinerTest, LeavesCornersAloneWhenTheyAreNotOnTheBoard) {
   render(0.3, {0, 0, 0});
   std::vector<cv::Point2f> corners;
