@@ -77,7 +77,8 @@ void BM_LibapriltagDetect(benchmark::State& state) {
 
 // Ours on the same frames: a tag target and the cube sharing one detector, as the daemon runs
 // them; `tracking` off = full detection every frame (libapriltag, edge polish, IPPE, LM).
-void runTargets(benchmark::State& state, bool tracking) {
+// `withCube` false: the tag target alone (the cube is still in the frames).
+void runTargets(benchmark::State& state, bool tracking, bool withCube = true) {
   const Frames& f = frames();
   AprilTagOptions o;
   o.trackingMode = tracking;
@@ -99,8 +100,12 @@ void runTargets(benchmark::State& state, bool tracking) {
     tag->beginFrame(seq);
     cube->beginFrame(seq);
     tag->process(g, f.camera, a);
-    cube->process(g, f.camera, b);
-    found += a.found + b.found;
+    if (withCube) {
+      cube->process(g, f.camera, b);
+    } else {
+      b = a;  // counted as the tag again below
+    }
+    found += a.found + (withCube ? b.found : 0);
     trackedFrames += (a.flags & b.flags & obsflags::kTracked) != 0;
   }
   state.counters["found_per_frame"] = benchmark::Counter(found / double(state.iterations()));
@@ -109,10 +114,12 @@ void runTargets(benchmark::State& state, bool tracking) {
 
 void BM_OursFullDetection(benchmark::State& state) { runTargets(state, false); }
 void BM_OursTracking(benchmark::State& state) { runTargets(state, true); }
+void BM_OursTrackingTagAlone(benchmark::State& state) { runTargets(state, true, false); }
 
 BENCHMARK(BM_LibapriltagDetect)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OursFullDetection)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OursTracking)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_OursTrackingTagAlone)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace edgetrack
