@@ -122,7 +122,20 @@ bool findCanonicalCorners(const cv::Mat& gray, const BoardSpec& board,
   const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
                     (options.fastCheck ? cv::CALIB_CB_FAST_CHECK : 0);
   corners.clear();
-  if (!cv::findChessboardCorners(gray, cv::Size(nx, ny), corners, flags)) return false;
+  if (!cv::findChessboardCorners(gray, cv::Size(nx, ny), corners, flags)) {
+    // Without the fast check, a second look at twice the size: OpenCV's quads need squares of
+    // ~6 px, and at 1 m the 5 mm board's are 4.7 px (found at 15 of 36 places, against 36 of 36
+    // upscaled, in less time than the failed first look took). Only the coarse corners come
+    // from it; cornerSubPix and the grid refiner work on the frame itself.
+    corners.clear();
+    if (options.fastCheck) return false;
+    cv::Mat twice;
+    cv::resize(gray, twice, cv::Size(), 2.0, 2.0, cv::INTER_LINEAR);
+    if (!cv::findChessboardCorners(twice, cv::Size(nx, ny), corners, flags)) return false;
+    // Pixel centres sit at integers in both images: x = (X + 0.5) / 2 - 0.5.
+    for (cv::Point2f& c : corners)
+      c = (c + cv::Point2f(0.5f, 0.5f)) * 0.5f - cv::Point2f(0.5f, 0.5f);
+  }
   if (corners.size() != static_cast<std::size_t>(nx * ny)) return false;
 
   // The window must stay inside the four squares around each corner, so it scales with the

@@ -34,8 +34,10 @@ struct CheckerboardOptions {
   int maxSubPixHalfWindow = 11;  ///< pixels
   /// CALIB_CB_FAST_CHECK: a frame without the board costs 5-15 ms instead of 130-190 ms (1080p).
   /// Its price: it rejects boards whose squares are smaller than about 12 px in the image (the
-  /// 9x6, 5 mm board beyond ~0.37 m on the 1080p, 60-degree camera), which the full search finds
-  /// down to ~5 px.
+  /// 9x6, 5 mm board beyond ~0.37 m on the 1080p, 60-degree camera). Off, the full search finds
+  /// them down to ~4.7 px (1 m), looking again at twice the size when the first look fails: a
+  /// frame without the board then costs both looks (the first alone: 145-165 ms, FACTS.md; the
+  /// second, on four times the pixels, was not timed).
   bool fastCheck = true;
   /// Refine the corners by fitting the board's grid lines (GridRefiner); off: cornerSubPix only.
   bool gridRefinement = true;

@@ -13,10 +13,11 @@ foreach(preset repeat distance distance-far rotation)
   set_tests_properties(testbed_sweep_${preset} PROPERTIES ENVIRONMENT "${testbed_env}"
                                                           LABELS "testbed;e2e" TIMEOUT 600)
 endforeach()
-# Missed by today's tracker (docs/ACCURACY.md has the figures; the tracker side is issue 4):
-# distance-far finds 95.8 % of its boards (target 99 %; x RMS 0.104 mm at 1.0 m), rotation finds no
-# board at +-70 degrees of pitch or yaw. Disabled, not deleted: enable once the tracker meets them.
-set_tests_properties(testbed_sweep_distance-far testbed_sweep_rotation PROPERTIES DISABLED TRUE)
+# Missed by today's tracker (docs/ACCURACY.md has the figures): rotation finds no board at
+# +-70 degrees of pitch at the reduced preset's two positions. Disabled, not deleted: enable
+# once the tracker meets it. (distance-far was disabled until the full search learnt to look at
+# twice the size when the first look fails.)
+set_tests_properties(testbed_sweep_rotation PROPERTIES DISABLED TRUE)
 # Issue 6's targets for tags and tagged objects, as reduced presets (presets/ctest/tag-*,
 # cube-turn): tag found in >= 99 % out to 2 m and position RMS <= 1 mm at 1 m; no IPPE flip
 # across rotation at 0.5 m; the cube through both full turns (one tracker instance each) with no
