@@ -72,6 +72,11 @@ struct TargetConfig {
   int innerCornersY = 6;
   double squareSizeM = 0.005;
   double marginM = 0.005;  ///< white border around the squares (rendering only)
+  /// CheckerboardOptions::fastCheck for the full search: true, a frame without the board costs
+  /// milliseconds but squares under ~12 px are not acquired (the 5 mm board beyond ~0.37 m on a
+  /// 1080p, 60-degree camera); false reaches ~1 m, at a fraction of a second of a worker core
+  /// per full search (the frame never waits longer than the search budget).
+  bool fastCheck = true;
   // kind = "apriltag": one tag
   TagFamily family = TagFamily::kTag36h11;
   int tagId = 0;

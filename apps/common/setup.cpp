@@ -187,6 +187,7 @@ bool makeTargetTrackers(const DaemonConfig& config,
     // noisy frame); the search goes on beside the pipeline and its result seeds tracking.
     options.searchBudgetMs = stillImages ? 0.0 : kDaemonSearchBudgetMs;
     options.trackingMode = !stillImages;
+    options.fastCheck = t.fastCheck;
     auto tracker = CheckerboardTracker::create(t.id, spec, options, error);
     if (!tracker) {
       if (error) *error = fmt::format("{}: target {}: {}", config.path, t.id, *error);

@@ -51,6 +51,21 @@ TEST(ConfigTest, EffectiveConfigParsesBackToTheSameValues) {
   EXPECT_EQ(dut_->lcm.url, "memq://");
 }
 
+TEST(ConfigTest, FastCheckDefaultsOnAndCanBeTurnedOffPerBoard) {
+  std::string error;
+  const auto on = parseConfig(kMinimal, "test.toml", &error);
+  ASSERT_TRUE(on.has_value()) << error;
+  EXPECT_TRUE(on->targets[0].fastCheck);
+  const auto off = parseConfig(std::string(kMinimal) + "fast_check = false\n", "test.toml", &error);
+  ASSERT_TRUE(off.has_value()) << error;
+  EXPECT_FALSE(off->targets[0].fastCheck);
+  const auto back = parseConfig(formatConfig(*off), "b.toml", &error);
+  ASSERT_TRUE(back.has_value()) << error;
+  EXPECT_FALSE(back->targets[0].fastCheck);
+  EXPECT_NE(errorOf(std::string(kMinimal) + "fast_check = 1\n").find("fast_check"),
+            std::string::npos);
+}
+
 TEST(ConfigTest, UnknownKeyIsRefusedWithItsLine) {
   const std::string e = errorOf(std::string(kMinimal) + "squaresize_m = 0.005\n");
   EXPECT_NE(e.find("test.toml:7"), std::string::npos) << e;
