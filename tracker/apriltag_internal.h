@@ -18,6 +18,7 @@
 #include "common/pose.h"
 #include "tracker/apriltag.h"
 #include "tracker/apriltag_family.h"
+#include "tracker/target_tracker.h"
 
 struct apriltag_detector;
 
@@ -114,6 +115,47 @@ struct AprilTagDetector::Impl {
 
  private:
   void consume(const TagDetectionSet& set, const TagRejections& rejected);
+};
+
+/// What a single tag and a tagged object share as targets: the shared detector and its per-frame
+/// hook, process()'s skeleton (check the frame, track where the last poses predict, else full
+/// detection within the budget, never an exception out) and the memory of the last two poses.
+/// A subclass says how it tracks and how it acquires.
+class TagTargetBase : public TargetTracker {
+ public:
+  uint16_t id() const final { return id_; }
+  TargetKind kind() const final { return kind_; }
+  void beginFrame(uint64_t frameSeq) final;
+  void reset() final;
+  void process(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) final;
+
+ protected:
+  TagTargetBase(uint16_t id, TargetKind kind, std::shared_ptr<AprilTagDetector> detector);
+
+  static constexpr int kNoPrior = 1 << 20;
+  /// Frames a lost target's last pose still decides between planar solutions.
+  static constexpr int kMaxPriorAge = 15;
+
+  /// Refine where the last poses predict the target; false leaves `out` to be cleared.
+  virtual bool track(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) = 0;
+  /// Full detection, waiting until `deadline` at most.
+  virtual bool acquire(const cv::Mat& gray, const CameraModel& camera,
+                       std::chrono::steady_clock::time_point deadline, TargetObservation& out) = 0;
+
+  std::shared_ptr<AprilTagDetector> detector_;
+  AprilTagDetector::Impl& impl_;
+  bool tracking_ = false;
+  bool havePrevious_ = false;
+  Pose lastPose_;
+  Pose previousPose_;
+  int priorAge_ = kNoPrior;  ///< frames since lastPose_ was found
+
+ private:
+  void clear(TargetObservation& out) const;
+
+  uint16_t id_;
+  TargetKind kind_;
+  bool frameBegun_ = false;
 };
 
 /// Tracking-mode refinement of one tag: the four outer edges of the square searched along their

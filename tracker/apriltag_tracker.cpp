@@ -13,111 +13,27 @@
 namespace edgetrack {
 namespace {
 
-class AprilTagTracker final : public TargetTracker {
+class AprilTagTracker final : public TagTargetBase {
  public:
   AprilTagTracker(uint16_t id, std::shared_ptr<AprilTagDetector> detector, int tagId, double sizeM)
-      : id_(id),
-        detector_(std::move(detector)),
-        impl_(detector_->impl()),
+      : TagTargetBase(id, TargetKind::kAprilTag, std::move(detector)),
         tagId_(tagId),
         sizeM_(sizeM) {
     for (int k = 0; k < 4; ++k) points_[static_cast<std::size_t>(k)] = tagCorner(k, sizeM);
     impl_.registerId(tagId);
   }
 
-  uint16_t id() const override { return id_; }
-  TargetKind kind() const override { return TargetKind::kAprilTag; }
-  void beginFrame(uint64_t frameSeq) override {
-    impl_.beginFrame(frameSeq);
-    frameBegun_ = true;
-  }
-  void reset() override {
-    tracking_ = false;
-    havePrevious_ = false;
-    priorAge_ = kNoPrior;
-  }
-  void process(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) override;
-
  private:
-  static constexpr int kNoPrior = 1 << 20;
-  // Frames a lost tag's last pose still decides between the IPPE solutions.
-  static constexpr int kMaxPriorAge = 15;
-
-  bool track(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out);
+  bool track(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) override;
   bool acquire(const cv::Mat& gray, const CameraModel& camera,
-               std::chrono::steady_clock::time_point deadline, TargetObservation& out);
+               std::chrono::steady_clock::time_point deadline, TargetObservation& out) override;
   bool finish(const CameraModel& camera, const std::array<Eigen::Vector2d, 4>& corners,
               const Pose* warm, TargetObservation& out);
 
-  uint16_t id_;
-  std::shared_ptr<AprilTagDetector> detector_;
-  AprilTagDetector::Impl& impl_;
   int tagId_;
   double sizeM_;
   std::array<Eigen::Vector3d, 4> points_{};
-  bool frameBegun_ = false;
-  bool tracking_ = false;
-  bool havePrevious_ = false;
-  Pose lastPose_;
-  Pose previousPose_;
-  int priorAge_ = kNoPrior;  // frames since lastPose_ was found
 };
-
-void AprilTagTracker::process(const cv::Mat& gray, const CameraModel& camera,
-                              TargetObservation& out) {
-  const auto start = std::chrono::steady_clock::now();
-  if (!frameBegun_) impl_.beginStandaloneFrame();
-  frameBegun_ = false;
-  out = TargetObservation{};
-  out.targetId = id_;
-  out.kind = TargetKind::kAprilTag;
-  bool found = false;
-  if (gray.empty() || gray.type() != CV_8UC1) {
-    // not found
-  } else if (gray.cols != camera.width || gray.rows != camera.height) {
-    out.flags |= obsflags::kCalibrationMismatch;
-  } else {
-    try {
-      if (tracking_ && impl_.options.trackingMode) {
-        found = track(gray, camera, out);
-        if (found) {
-          out.flags |= obsflags::kTracked;
-        } else {
-          out = TargetObservation{};  // a failed track leaves no trace
-          out.targetId = id_;
-          out.kind = TargetKind::kAprilTag;
-        }
-      }
-      if (!found) {
-        const auto deadline =
-            start +
-            std::chrono::microseconds(static_cast<int64_t>(impl_.options.detectBudgetMs * 1000));
-        found = acquire(gray, camera, deadline, out);
-      }
-    } catch (const std::exception&) {
-      found = false;  // cv::Exception or bad_alloc on a pathological frame: not found
-    }
-  }
-  out.found = found;
-  if (found) {
-    havePrevious_ = tracking_;
-    previousPose_ = lastPose_;
-    lastPose_ = out.pose;
-    tracking_ = true;
-    priorAge_ = 0;
-  } else {
-    tracking_ = false;
-    havePrevious_ = false;
-    if (priorAge_ < kNoPrior) ++priorAge_;
-    out.flags &= ~obsflags::kFound;
-    out.pose = Pose{};
-    out.covarianceValid = false;
-    out.ambiguity = 0;
-    out.tagCount = 0;
-  }
-  out.processingUs =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
-}
 
 bool AprilTagTracker::track(const cv::Mat& gray, const CameraModel& camera,
                             TargetObservation& out) {

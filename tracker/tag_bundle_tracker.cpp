@@ -32,10 +32,10 @@ constexpr int kMissedDiscoveryFrames = 3;
 constexpr double kOutlierFactor = 4.0;
 constexpr double kOutlierFloorPx = 0.5;
 
-class TagBundleTracker final : public TargetTracker {
+class TagBundleTracker final : public TagTargetBase {
  public:
   TagBundleTracker(uint16_t id, std::shared_ptr<AprilTagDetector> detector, const TagLayout& layout)
-      : id_(id), detector_(std::move(detector)), impl_(detector_->impl()), layout_(layout) {
+      : TagTargetBase(id, TargetKind::kTagBundle, std::move(detector)), layout_(layout) {
     for (std::size_t t = 0; t < layout_.tags.size(); ++t) {
       const BundleTag& tag = layout_.tags[t];
       const Eigen::Isometry3d toObject = tag.tagToObject.isometry();
@@ -47,23 +47,7 @@ class TagBundleTracker final : public TargetTracker {
     }
   }
 
-  uint16_t id() const override { return id_; }
-  TargetKind kind() const override { return TargetKind::kTagBundle; }
-  void beginFrame(uint64_t frameSeq) override {
-    impl_.beginFrame(frameSeq);
-    frameBegun_ = true;
-  }
-  void reset() override {
-    tracking_ = false;
-    havePrevious_ = false;
-    priorAge_ = kNoPrior;
-  }
-  void process(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) override;
-
  private:
-  static constexpr int kNoPrior = 1 << 20;
-  static constexpr int kMaxPriorAge = 15;
-
   int layoutIndex(int tagId) const {
     for (std::size_t t = 0; t < layout_.tags.size(); ++t) {
       if (layout_.tags[t].tagId == tagId) return static_cast<int>(t);
@@ -85,9 +69,9 @@ class TagBundleTracker final : public TargetTracker {
   /// Refines `seed` locally and checks the code of layout tag t; uses the tag if it passes.
   bool refineAndUse(const cv::Mat& gray, const CameraModel& camera, int t,
                     const std::array<Eigen::Vector2d, 4>& seed);
-  bool track(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out);
+  bool track(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) override;
   bool acquire(const cv::Mat& gray, const CameraModel& camera,
-               std::chrono::steady_clock::time_point deadline, TargetObservation& out);
+               std::chrono::steady_clock::time_point deadline, TargetObservation& out) override;
   /// One pose from every used tag's corners, outlier tags dropped; fills out.
   bool solve(const CameraModel& camera, const Pose* warm, TargetObservation& out);
   /// One solve over the used tags except `exclude` (-1: none).
@@ -98,9 +82,6 @@ class TagBundleTracker final : public TargetTracker {
   double tagArea(int i) const;
   void drop(int i);
 
-  uint16_t id_;
-  std::shared_ptr<AprilTagDetector> detector_;
-  AprilTagDetector::Impl& impl_;
   TagLayout layout_;
   std::array<std::array<Eigen::Vector3d, 4>, kMaxLayoutTags> local_{};   // tag frame
   std::array<std::array<Eigen::Vector3d, 4>, kMaxLayoutTags> object_{};  // object frame
@@ -111,71 +92,9 @@ class TagBundleTracker final : public TargetTracker {
   std::array<Eigen::Vector3d, kMaxCorners> points_{};
   std::array<Eigen::Vector2d, kMaxCorners> pixels_{};
   std::array<Eigen::Vector2d, kMaxCorners> normalised_{};
-  bool frameBegun_ = false;
-  bool tracking_ = false;
-  bool havePrevious_ = false;
-  Pose lastPose_;
-  Pose previousPose_;
-  int priorAge_ = kNoPrior;
   int framesSinceDiscovery_ = 0;
   uint64_t lastDiscoverySeq_ = 0;  // the frame of the last detection looked through
 };
-
-void TagBundleTracker::process(const cv::Mat& gray, const CameraModel& camera,
-                               TargetObservation& out) {
-  const auto start = std::chrono::steady_clock::now();
-  if (!frameBegun_) impl_.beginStandaloneFrame();
-  frameBegun_ = false;
-  out = TargetObservation{};
-  out.targetId = id_;
-  out.kind = TargetKind::kTagBundle;
-  bool found = false;
-  if (gray.empty() || gray.type() != CV_8UC1) {
-    // not found
-  } else if (gray.cols != camera.width || gray.rows != camera.height) {
-    out.flags |= obsflags::kCalibrationMismatch;
-  } else {
-    try {
-      if (tracking_ && impl_.options.trackingMode) {
-        found = track(gray, camera, out);
-        if (found) {
-          out.flags |= obsflags::kTracked;
-        } else {
-          out = TargetObservation{};
-          out.targetId = id_;
-          out.kind = TargetKind::kTagBundle;
-        }
-      }
-      if (!found) {
-        const auto deadline =
-            start +
-            std::chrono::microseconds(static_cast<int64_t>(impl_.options.detectBudgetMs * 1000));
-        found = acquire(gray, camera, deadline, out);
-      }
-    } catch (const std::exception&) {
-      found = false;
-    }
-  }
-  out.found = found;
-  if (found) {
-    havePrevious_ = tracking_;
-    previousPose_ = lastPose_;
-    lastPose_ = out.pose;
-    tracking_ = true;
-    priorAge_ = 0;
-  } else {
-    tracking_ = false;
-    havePrevious_ = false;
-    if (priorAge_ < kNoPrior) ++priorAge_;
-    out.flags &= ~obsflags::kFound;
-    out.pose = Pose{};
-    out.covarianceValid = false;
-    out.ambiguity = 0;
-    out.tagCount = 0;
-  }
-  out.processingUs =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
-}
 
 bool TagBundleTracker::refineAndUse(const cv::Mat& gray, const CameraModel& camera, int t,
                                     const std::array<Eigen::Vector2d, 4>& seed) {
