@@ -5,6 +5,7 @@
 #include "apps/common/bench_frames.h"
 #include "apps/common/heap.h"
 #include "tracker/checkerboard_tracker.h"
+#include "tracker/grid_refiner.h"
 
 namespace edgetrack {
 namespace {
@@ -46,9 +47,11 @@ void BM_PrototypeNoBoard(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(prototypeSolve(f.empty, f.camera));
 }
 
-void trackerRun(benchmark::State& state, bool withBoard, bool gridRefinement, bool tracking) {
+void trackerRun(benchmark::State& state, bool withBoard, bool gridRefinement, bool tracking,
+                bool fastCheck = true) {
   const Frames& f = frames();
   CheckerboardOptions options;
+  options.fastCheck = fastCheck;
   options.gridRefinement = gridRefinement;
   options.trackingMode = tracking;
   std::string error;
@@ -63,19 +66,63 @@ void trackerRun(benchmark::State& state, bool withBoard, bool gridRefinement, bo
   state.counters["found"] = benchmark::Counter(found, benchmark::Counter::kAvgIterations);
 }
 
+// The grid refiner alone, on the corners the tracker found on each frame: the centred profiles
+// (fineEdge) against the fixed-band centroids they replaced.
+void gridRefinerRun(benchmark::State& state, bool centred) {
+  const Frames& f = frames();
+  std::string error;
+  auto finder = CheckerboardTracker::create(1, BoardSpec{9, 6, 0.005}, {}, &error);
+  std::vector<std::vector<cv::Point2f>> start;
+  TargetObservation obs;
+  for (const cv::Mat& frame : f.board) {
+    finder->reset();
+    finder->process(frame, f.camera, obs);
+    if (obs.found) start.push_back(finder->corners());
+  }
+  if (start.empty()) {
+    state.SkipWithError("no board found");
+    return;
+  }
+  GridRefinerOptions options;
+  options.centredProfiles = centred;
+  GridRefiner dut(9, 6, options);
+  std::vector<cv::Point2f> corners;
+  std::size_t i = 0;
+  int refined = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % start.size();
+    corners = start[k];
+    refined += dut.refine(f.board[k], f.camera, corners) ? 1 : 0;
+  }
+  state.counters["refined"] = benchmark::Counter(refined, benchmark::Counter::kAvgIterations);
+}
+void BM_GridRefinerCentredProfiles(benchmark::State& state) { gridRefinerRun(state, true); }
+void BM_GridRefinerFixedBand(benchmark::State& state) { gridRefinerRun(state, false); }
+
 void BM_TrackerBoard(benchmark::State& state) { trackerRun(state, true, true, false); }
 void BM_TrackerBoardNoGridRefinement(benchmark::State& state) {
   trackerRun(state, true, false, false);
 }
 void BM_TrackerBoardTracking(benchmark::State& state) { trackerRun(state, true, true, true); }
 void BM_TrackerNoBoard(benchmark::State& state) { trackerRun(state, false, true, false); }
+// Without the fast check: the full search through the X-junction locator's regions first.
+void BM_TrackerBoardNoFastCheck(benchmark::State& state) {
+  trackerRun(state, true, true, false, false);
+}
+void BM_TrackerNoBoardNoFastCheck(benchmark::State& state) {
+  trackerRun(state, false, true, false, false);
+}
 
 BENCHMARK(BM_PrototypeBoard)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_TrackerBoard)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_TrackerBoardNoGridRefinement)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_TrackerBoardTracking)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_GridRefinerFixedBand)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK(BM_GridRefinerCentredProfiles)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK(BM_TrackerBoardNoFastCheck)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_PrototypeNoBoard)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_TrackerNoBoard)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_TrackerNoBoardNoFastCheck)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 }  // namespace edgetrack

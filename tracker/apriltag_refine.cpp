@@ -12,31 +12,12 @@
 #include "tracker/apriltag_internal.h"
 #include "tracker/apriltag_pose.h"
 #include "tracker/distortion.h"
+#include "tracker/edge_profile.h"
 
 namespace edgetrack {
 namespace {
 
 constexpr int kMaxEdgeSamples = 64;
-constexpr int kMaxProfile = 128;
-// Grey levels between the two sides of an edge below which a sample is not trusted.
-constexpr double kMinEdgeContrast = 12.0;
-
-// Bilinear grey level at (x, y), OpenCV's pixel convention; the caller keeps (x, y) inside.
-inline double bilinear(const cv::Mat& g, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x));
-  const int y0 = static_cast<int>(std::floor(y));
-  const double fx = x - x0;
-  const double fy = y - y0;
-  const uint8_t* r0 = g.ptr<uint8_t>(y0) + x0;
-  const uint8_t* r1 = g.ptr<uint8_t>(y0 + 1) + x0;
-  return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
-}
-
-inline bool inside(const cv::Mat& g, const Eigen::Vector2d& p, double margin) {
-  return p.x() >= margin && p.y() >= margin && p.x() <= g.cols - 2 - margin &&
-         p.y() <= g.rows - 2 - margin;
-}
-
 struct Line {
   Eigen::Vector2d normal;  // unit
   double offset = 0;       // normal . p = offset on the line
@@ -97,8 +78,8 @@ bool intersect(const Line& a, const Line& b, Eigen::Vector2d& p) {
 double coarseEdge(const cv::Mat& g, const Eigen::Vector2d& q, const Eigen::Vector2d& n,
                   double range, double polarity) {
   constexpr double kCoarse = 0.5;
-  const int steps = std::min(kMaxProfile - 1, static_cast<int>(std::ceil(2 * range / kCoarse)));
-  std::array<double, kMaxProfile + 2> v{};
+  const int steps = std::min(kMaxEdgeProfile - 1, static_cast<int>(std::ceil(2 * range / kCoarse)));
+  std::array<double, kMaxEdgeProfile + 2> v{};
   for (int j = 0; j <= steps + 1; ++j) {
     const double s = -range + (j - 0.5) * kCoarse;  // half a step beyond each end
     const Eigen::Vector2d p = q + s * n;
@@ -116,61 +97,6 @@ double coarseEdge(const cv::Mat& g, const Eigen::Vector2d& q, const Eigen::Vecto
   }
   if (best < 0) return std::nan("");
   return -range + best * kCoarse;
-}
-
-// The grey levels either side of an edge: measured per sample, or given (`fixed`).
-struct EdgeLevels {
-  double lo = 0;  // the side the normal points away from
-  double hi = 0;
-  bool fixed = false;
-};
-
-// Position along `n` (from q) of the edge near `peak` (coarseEdge's), located by the area under
-// the profile normalised between the two levels, which is exact for a box-filtered step (each
-// pixel the mean over its footprint) and for any symmetric blur of one. NaN if none.
-//
-// The levels are read at the window's ends, where a blurred edge has not quite levelled off:
-// with the window off centre by a quarter pixel the two ends are biased unequally, and a
-// defocus of 0.7 px moved the edge by up to 0.08 px. Centred on the edge the two biases cancel,
-// so the window is re-centred on its own estimate: after one re-centring the worst case is
-// 0.006 px, after two 0.005 px (a 1-D model of sigma 0.7). With `levels.fixed` the levels are
-// not read but given (the grid fit's planes over the whole tag, which carry far less noise).
-double fineEdge(const cv::Mat& g, const Eigen::Vector2d& q, const Eigen::Vector2d& n, double peak,
-                double halfWidth, double polarity, int passes, EdgeLevels& levels) {
-  constexpr double kFine = 0.25;
-  const int fine = static_cast<int>(std::round(2 * halfWidth / kFine));
-  if (fine < 4 || fine >= kMaxProfile) return std::nan("");
-  // The profile spans exactly +-window: a span of 2 x 2.2 px read in quarter pixels would end
-  // 0.1 px beyond one side, and the area formula below would put the edge 0.1 px off.
-  const double window = 0.5 * fine * kFine;
-  std::array<double, kMaxProfile> f{};
-  double centre = peak;
-  double edge = peak;
-  for (int pass = 0; pass < passes; ++pass) {
-    for (int j = 0; j <= fine; ++j) {
-      const Eigen::Vector2d p = q + (centre - window + j * kFine) * n;
-      f[static_cast<std::size_t>(j)] = bilinear(g, p.x(), p.y());
-    }
-    if (!levels.fixed) {
-      levels.lo = 0.5 * (f[0] + f[1]);
-      levels.hi = 0.5 * (f[static_cast<std::size_t>(fine)] + f[static_cast<std::size_t>(fine - 1)]);
-    }
-    const double lo = levels.lo;
-    const double hi = levels.hi;
-    if (!(polarity * (hi - lo) >= kMinEdgeContrast)) return std::nan("");
-    double area = 0;  // trapezoid integral of the profile normalised to 0 (lo) .. 1 (hi)
-    for (int j = 0; j < fine; ++j) {
-      const double fa = (f[static_cast<std::size_t>(j)] - lo) / (hi - lo);
-      const double fb = (f[static_cast<std::size_t>(j + 1)] - lo) / (hi - lo);
-      area += 0.5 * (fa + fb) * kFine;
-    }
-    edge = centre + window - area;
-    // The edge sits within a pixel of the gradient's peak; anything else is not one edge (and
-    // re-centring further would read beyond the band the caller checked is in the image).
-    if (!(std::abs(edge - peak) <= 1.0)) return std::nan("");
-    centre = edge;
-  }
-  return edge;
 }
 
 // 3x3 homography taking the tag square's normalised coordinates ((-1, 1) .. tagCorner order)
@@ -329,8 +255,8 @@ bool refineTagGrid(const cv::Mat& gray, const TagFamilyHandle& family, int id,
             t.normalize();
             Eigen::Vector2d nrm(t.y(), -t.x());
             if (nrm.dot(at(b + 0.01 * unit, along) - p) < 0) nrm = -nrm;  // towards cell i
-            if (!inside(gray, p + (window + 3.5) * nrm, 1) ||
-                !inside(gray, p - (window + 3.5) * nrm, 1)) {
+            if (!insideForBilinear(gray, p + (window + 3.5) * nrm, 1) ||
+                !insideForBilinear(gray, p - (window + 3.5) * nrm, 1)) {
               continue;
             }
             const auto c = static_cast<std::size_t>(count);
@@ -501,8 +427,8 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
     const int samples = std::clamp(static_cast<int>(usable), 4, kMaxEdgeSamples);
     // The whole search band must be inside the image: bilinear() does not check.
     const double reach = range + window + 2.5;  // fineEdge moves up to 2 px off the peak
-    if (!inside(gray, a + reach * n, 1) || !inside(gray, a - reach * n, 1) ||
-        !inside(gray, b + reach * n, 1) || !inside(gray, b - reach * n, 1)) {
+    if (!insideForBilinear(gray, a + reach * n, 1) || !insideForBilinear(gray, a - reach * n, 1) ||
+        !insideForBilinear(gray, b + reach * n, 1) || !insideForBilinear(gray, b - reach * n, 1)) {
       return false;
     }
     std::array<Eigen::Vector2d, kMaxEdgeSamples> pts;

@@ -16,6 +16,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "tracker/board_locator.h"
 #include "tracker/distortion.h"
 
 namespace edgetrack {
@@ -111,6 +112,64 @@ bool canonicaliseCorners(const cv::Mat& gray, const BoardSpec& board, double min
   return true;
 }
 
+// Looks for the board in the regions locateBoards() finds, each warped so that its squares are
+// ~12 px and square: by an affine that takes the cluster's two grid steps to the image axes
+// (undoing foreshortening), else by a plain scale. findChessboardCornersSB first (it copes with
+// noise), then findChessboardCorners on the same small image. Bounded: the regions are small.
+bool findInRegions(const cv::Mat& gray, const BoardSpec& board, std::vector<cv::Point2f>& corners) {
+  const int nx = board.innerCornersX;
+  const int ny = board.innerCornersY;
+  constexpr double kStepPx = 12;
+  constexpr int kMaxRegions = 3;
+  constexpr int kMaxWarpedPixels = 1 << 20;
+  const int minJunctions = (nx * ny * 3 + 4) / 5;  // 60 %: blur or glare may hide a few
+  const cv::Size pattern(nx, ny);
+  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE;
+  cv::Mat warped;
+  for (const BoardRegion& r : locateBoards(gray, minJunctions, kMaxRegions)) {
+    const cv::Matx22d steps(r.step1[0], r.step2[0], r.step1[1], r.step2[1]);
+    const double scale = std::clamp(kStepPx / r.spacingPx, 1.0, 4.0);
+    cv::Matx22d warps[2] = {cv::Matx22d::eye() * scale, cv::Matx22d::eye() * scale};
+    int count = 1;
+    if (cv::determinant(steps) > 4.0) {
+      warps[0] = steps.inv() * kStepPx;  // step1 -> (12, 0), step2 -> (0, 12)
+      count = 2;
+    }
+    for (int w = 0; w < count; ++w) {
+      const cv::Matx22d& m = warps[w];
+      double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
+      for (int k = 0; k < 4; ++k) {
+        const cv::Vec2d p = m * cv::Vec2d((k & 1) != 0 ? r.roi.x + r.roi.width : r.roi.x,
+                                          (k & 2) != 0 ? r.roi.y + r.roi.height : r.roi.y);
+        x0 = std::min(x0, p[0]);
+        x1 = std::max(x1, p[0]);
+        y0 = std::min(y0, p[1]);
+        y1 = std::max(y1, p[1]);
+      }
+      const cv::Size size(static_cast<int>(std::ceil(x1 - x0)),
+                          static_cast<int>(std::ceil(y1 - y0)));
+      if (size.width < 16 || size.height < 16 || size.area() > kMaxWarpedPixels) continue;
+      const cv::Matx23d affine(m(0, 0), m(0, 1), -x0, m(1, 0), m(1, 1), -y0);
+      // warpAffine keeps pixel centres at integers in both images: no half-pixel shift.
+      cv::warpAffine(gray, warped, affine, size, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      corners.clear();
+      if (!cv::findChessboardCornersSB(warped, pattern, corners, 0) &&
+          !cv::findChessboardCorners(warped, pattern, corners, flags)) {
+        continue;
+      }
+      if (corners.size() != static_cast<std::size_t>(nx * ny)) continue;
+      const cv::Matx22d back = m.inv();
+      for (cv::Point2f& c : corners) {
+        const cv::Vec2d p = back * cv::Vec2d(c.x + x0, c.y + y0);
+        c = cv::Point2f(static_cast<float>(p[0]), static_cast<float>(p[1]));
+      }
+      return true;
+    }
+  }
+  corners.clear();
+  return false;
+}
+
 // The full search: OpenCV's detector, cornerSubPix, then the board frame's canonical order.
 // Free of the tracker's state, so the asynchronous search can run it on its own copies.
 bool findCanonicalCorners(const cv::Mat& gray, const BoardSpec& board,
@@ -122,7 +181,10 @@ bool findCanonicalCorners(const cv::Mat& gray, const BoardSpec& board,
   const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
                     (options.fastCheck ? cv::CALIB_CB_FAST_CHECK : 0);
   corners.clear();
-  if (!cv::findChessboardCorners(gray, cv::Size(nx, ny), corners, flags)) {
+  // Without the fast check, the bounded look first: OpenCV's search of the whole frame runs
+  // for seconds on noisy frames (FACTS.md), the regions' for tens of milliseconds.
+  const bool inRegion = !options.fastCheck && findInRegions(gray, board, corners);
+  if (!inRegion && !cv::findChessboardCorners(gray, cv::Size(nx, ny), corners, flags)) {
     // Without the fast check, a second look at twice the size: OpenCV's quads need squares of
     // ~6 px, and at 1 m the 5 mm board's are 4.7 px (found at 15 of 36 places, against 36 of 36
     // upscaled, in less time than the failed first look took). Only the coarse corners come

@@ -34,10 +34,13 @@ struct CheckerboardOptions {
   int maxSubPixHalfWindow = 11;  ///< pixels
   /// CALIB_CB_FAST_CHECK: a frame without the board costs 5-15 ms instead of 130-190 ms (1080p).
   /// Its price: it rejects boards whose squares are smaller than about 12 px in the image (the
-  /// 9x6, 5 mm board beyond ~0.37 m on the 1080p, 60-degree camera). Off, the full search finds
-  /// them down to ~4.7 px (1 m), looking again at twice the size when the first look fails: a
-  /// frame without the board then costs both looks (the first alone: 145-165 ms, FACTS.md; the
-  /// second, on four times the pixels, was not timed).
+  /// 9x6, 5 mm board beyond ~0.37 m on the 1080p, 60-degree camera). Off, the full search first
+  /// looks where clusters of X-junctions are (locateBoards, ~40 ms a 1080p frame), each region
+  /// warped to squares of ~12 px (findChessboardCornersSB, then findChessboardCorners): boards of
+  /// 4.7 px squares (1 m), under sensor noise and clutter, and foreshortened to 70 degrees and
+  /// beyond, in tens of milliseconds. Only when that finds none does it search the whole frame,
+  /// then once more at twice the size: a frame without the board costs all three (the whole-frame
+  /// looks are unbounded under noise, FACTS.md: give the target a searchBudgetMs).
   bool fastCheck = true;
   /// Refine the corners by fitting the board's grid lines (GridRefiner); off: cornerSubPix only.
   bool gridRefinement = true;

@@ -7,11 +7,19 @@
 
 #include <Eigen/Dense>
 #include "tracker/distortion.h"
+#include "tracker/edge_profile.h"
 
 namespace edgetrack {
 namespace {
 
 using Homography = Eigen::Matrix3d;
+
+// The band across an edge spans this part of the smallest square each way. Wide enough that a
+// blurred edge (defocus, motion) has levelled off at the profile's ends, where its levels are
+// read: at 0.3 the facing board at 0.675 m (squares of 6.9 px), defocused, had corners 0.03 px
+// off, at 0.4 0.007 px. Narrow enough that the next parallel edge, a square away, stays out.
+constexpr double kBandFraction = 0.4;
+constexpr double kMinSquarePx = 3.3;
 
 // Least-squares homography from grid coordinates (i, j) to image points with h33 = 1, both sides
 // normalised (Hartley). The grid's centre maps near the image centroid, i.e. near the normalised
@@ -130,6 +138,44 @@ int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b
   return added;
 }
 
+int GridRefiner::sampleSegmentFine(const cv::Mat& gray, cv::Point2d a, cv::Point2d b,
+                                   double bandHalf, double margin) {
+  const Eigen::Vector2d pa(a.x, a.y);
+  const Eigen::Vector2d d = Eigen::Vector2d(b.x, b.y) - pa;
+  const double length = d.norm();
+  if (length < 2.0) return 0;
+  const Eigen::Vector2d along = d / length;
+  const Eigen::Vector2d normal(-along.y(), along.x());
+  // fineEdge re-centres by up to a pixel per pass: keep all it may read inside the image.
+  const double reach = bandHalf + 2.5;
+  const Eigen::Vector2d mid = pa + 0.5 * d;
+  if (!insideForBilinear(gray, mid + reach * normal, 1) ||
+      !insideForBilinear(gray, mid - reach * normal, 1)) {
+    return 0;
+  }
+  // Which side is light: one read either side of the segment's middle decides for all of it.
+  const Eigen::Vector2d plus = mid + bandHalf * normal;
+  const Eigen::Vector2d minus = mid - bandHalf * normal;
+  const double polarity =
+      bilinear(gray, plus.x(), plus.y()) >= bilinear(gray, minus.x(), minus.y()) ? 1.0 : -1.0;
+  int added = 0;
+  for (double t = std::ceil(margin * length); t <= (1 - margin) * length; t += 1.0) {
+    if (samples_.size() == samples_.capacity()) break;  // the frame path does not allocate
+    const Eigen::Vector2d q = pa + t * along;
+    if (!insideForBilinear(gray, q + reach * normal, 1) ||
+        !insideForBilinear(gray, q - reach * normal, 1)) {
+      continue;
+    }
+    EdgeLevels levels;
+    const double e = fineEdge(gray, q, normal, 0.0, bandHalf, polarity, 2, levels);
+    if (!std::isfinite(e)) continue;
+    const Eigen::Vector2d p = q + e * normal;
+    samples_.emplace_back(p.x(), p.y());
+    ++added;
+  }
+  return added;
+}
+
 bool GridRefiner::fitLine(std::size_t first, std::size_t last, Line& line, double& rms) const {
   const std::vector<cv::Point2d>& pts = samples_;
   const std::size_t n = last - first;
@@ -194,8 +240,10 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
         minSpacing = std::min<double>(minSpacing, cv::norm(p - current[(j + 1) * nx_ + i]));
     }
   }
-  const double bandHalf = std::min(options_.bandHalfWidthPx, 0.3 * minSpacing);
-  if (bandHalf < 1.0) return false;  // squares under ~3.5 px: nothing to gain, much to lose
+  const double bandHalf = std::min(options_.bandHalfWidthPx,
+                                   (options_.centredProfiles ? kBandFraction : 0.3) * minSpacing);
+  // Squares under ~3.3 px: nothing to gain, much to lose.
+  if (minSpacing < kMinSquarePx || bandHalf < 1.0) return false;
   // A wide first pass (tracking: the corners are only predicted) must still stay clear of the
   // next parallel edge, one square away.
   const double firstBand = std::clamp(searchHalfWidthPx, bandHalf, 0.45 * minSpacing);
@@ -231,7 +279,11 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
         const cv::Point2d a = rowLine ? grid_[gridIndex(s, index)] : grid_[gridIndex(index, s)];
         const cv::Point2d b =
             rowLine ? grid_[gridIndex(s + 1, index)] : grid_[gridIndex(index, s + 1)];
-        sampleSegment(gray, a, b, band, margin, stride);
+        if (wide || !options_.centredProfiles) {
+          sampleSegment(gray, a, b, band, margin, stride);
+        } else {
+          sampleSegmentFine(gray, a, b, band, margin);
+        }
         expected += (1 - 2 * margin) * std::max(std::abs(b.x - a.x), std::abs(b.y - a.y)) / stride;
       }
       // A real grid line shows its edge along nearly all of its length; a line found on only

@@ -13,6 +13,8 @@ edgetrack_add_test(tracker_checkerboard_tracker_test SOURCES checkerboard_tracke
                    LIBS edgetrack_tracker_test_support LABEL tracker)
 edgetrack_add_test(tracker_tracker_test SOURCES tracker_test.cpp LIBS edgetrack_tracker_test_support
                    LABEL tracker)
+edgetrack_add_test(tracker_board_locator_test SOURCES board_locator_test.cpp
+                   LIBS edgetrack_tracker_test_support LABEL tracker)
 edgetrack_add_test(tracker_grid_refiner_test SOURCES grid_refiner_test.cpp
                    LIBS edgetrack_tracker edgetrack_sim LABEL tracker)
 edgetrack_add_test(tracker_distortion_test SOURCES distortion_test.cpp LIBS edgetrack_tracker

@@ -210,6 +210,34 @@ TEST_F(CheckerboardTrackerTest, FindsSmallFarBoardWithoutFastCheck) {
   EXPECT_LT(e.angleDeg, 4 * kMaxAngleErrorDeg);
 }
 
+TEST_F(CheckerboardTrackerTest, FindsANoisyFarBoardWithoutFastCheck) {
+  // 0.9 m (squares of 5.2 px), defocused, 3 grey levels of noise on a flat background: OpenCV's
+  // search of the whole frame ran for seconds to minutes on such frames (FACTS.md); the search
+  // looks in the regions the X-junction locator finds first.
+  CheckerboardOptions options;
+  options.fastCheck = false;
+  dut_ = make(options);
+  const Pose truth = boardPoseFacing(board_, 0.9, {15 * kDeg, 8 * kDeg, -6 * kDeg});
+  cv::Mat level;
+  renderBoard(board_, truth, camera_).convertTo(level, CV_32F);
+  cv::GaussianBlur(level, level, cv::Size(), 0.7, 0.7, cv::BORDER_REPLICATE);
+  cv::Mat noise(level.size(), CV_32F);
+  cv::theRNG().state = 4242;
+  cv::randn(noise, 0.0, 3.0);
+  level += noise;
+  cv::Mat frame;
+  level.convertTo(frame, CV_8U);
+  const TargetObservation o = track(frame);
+  ASSERT_TRUE(o.found);
+  EXPECT_EQ(o.cornerCount, board_.cornerCount());
+  const Errors e = errors(o, truth);
+  std::printf("[  figures ] 0.9 m, noise 3, defocus 0.7: position error %.3f mm, angle %.4f deg\n",
+              e.positionM * 1e3, e.angleDeg);
+  // Noise-limited at 0.9 m: millimetres in depth, a fraction of a degree, never a wrong board.
+  EXPECT_LT(e.positionM, 3e-3);
+  EXPECT_LT(e.angleDeg, 1.0);
+}
+
 TEST_F(CheckerboardTrackerTest, ReportsCovariance) {
   const Pose truth = boardPoseFacing(board_, 0.3, {0, 20 * kDeg, 0});
   const TargetObservation o = track(renderBoard(board_, truth, camera_));

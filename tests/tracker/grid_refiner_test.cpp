@@ -128,8 +128,9 @@ TEST_F(GridRefinerTest, BeatsCornerSubPixTenfold) {
 // A defocused lens blurs each edge symmetrically, so the edge (and the corner) stays where it
 // was; the refiner must not move it. The band across an edge is a few pixels wide on small
 // squares, so a blurred edge has not levelled off at the band's ends: read there, the two levels
-// are biased unequally whenever the band is off-centre from the edge, which moves the corners of
-// far boards (half-band 2 px) by ~0.01 px RMS at sigma 1 (sharp: under 0.001 px).
+// are biased unequally whenever the band is off-centre from the edge. The refiner re-centres each
+// profile on the edge and makes the band 0.4 of a square; a fixed band of whole pixels, 0.3 of a
+// square, left 0.0006 / 0.0052 / 0.0126 px at sigma 0 / 0.7 / 1.0 here.
 TEST_F(GridRefinerTest, DefocusBlurDoesNotMoveTheCorners) {
   struct View {
     double distanceM;
@@ -165,11 +166,10 @@ TEST_F(GridRefinerTest, DefocusBlurDoesNotMoveTheCorners) {
       "[  figures ] corner RMS error over %zu views at 0.3-0.75 m, defocus sigma 0 / 0.7 / 1.0 px: "
       "%.4f / %.4f / %.4f px\n",
       std::size(views), rms[0], rms[1], rms[2]);
-  // Measured: 0.0006 / 0.0052 / 0.0126 px. Blur multiplies the error by 10-20 but it stays far
-  // under cornerSubPix's 0.05 px; these bounds catch a refiner that blur throws off altogether.
+  // Measured: 0.0011 / 0.0035 / 0.0052 px. The bounds under blur fail the fixed band's figures.
   EXPECT_LT(rms[0], 0.002);
-  EXPECT_LT(rms[1], 0.01);
-  EXPECT_LT(rms[2], 0.02);
+  EXPECT_LT(rms[1], 0.005);
+  EXPECT_LT(rms[2], 0.008);
 }
 
 TEST_F(GridRefinerTest, LeavesCornersAloneWhenTheyAreNotOnTheBoard) {

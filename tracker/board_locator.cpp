@@ -1,0 +1,225 @@
+// SPDX-License-Identifier: Apache-2.0
+// Where in a frame a checkerboard may be: clusters of X-junctions, found in bounded time.
+#include "tracker/board_locator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <numeric>
+
+namespace edgetrack {
+namespace {
+
+// The 16 pixels of a Bresenham circle of radius 3, in order around it (FAST's circle).
+constexpr int kRing[16][2] = {{0, -3}, {1, -3},  {2, -2},  {3, -1}, {3, 0},  {3, 1},
+                              {2, 2},  {1, 3},   {0, 3},   {-1, 3}, {-2, 2}, {-3, 1},
+                              {-3, 0}, {-3, -1}, {-2, -2}, {-1, -3}};
+constexpr int kRadius = 3;
+// Junctions kept for clustering, strongest first: the clustering is quadratic in them.
+constexpr std::size_t kMaxJunctions = 1500;
+// A junction links to others within this many of its own nearest-neighbour distances: enough
+// to reach the next row of a board foreshortened to a third (70 degrees from face-on).
+constexpr double kLinkReach = 3.5;
+
+struct Junction {
+  int x = 0;
+  int y = 0;
+  int response = 0;
+};
+
+int find(std::vector<int>& parent, int i) {
+  while (parent[static_cast<std::size_t>(i)] != i) {
+    parent[static_cast<std::size_t>(i)] =
+        parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    i = parent[static_cast<std::size_t>(i)];
+  }
+  return i;
+}
+
+}  // namespace
+
+std::vector<BoardRegion> locateBoards(const cv::Mat& gray, int minJunctions, int maxRegions) {
+  std::vector<BoardRegion> regions;
+  if (gray.type() != CV_8UC1 || gray.cols < 4 * kRadius || gray.rows < 4 * kRadius) {
+    return regions;
+  }
+  // The ChESS response R = SR - DR - 16 |ring mean - local mean|: SR (the sum response) is large
+  // where pixels a quarter turn apart differ, DR (the difference response) where opposite ones
+  // do (an edge), and the mean term rejects blobs and lines through the centre.
+  cv::Mat response(gray.size(), CV_32S, cv::Scalar(0));
+  int best = 0;
+  for (int y = kRadius; y < gray.rows - kRadius; ++y) {
+    const uint8_t* c = gray.ptr<uint8_t>(y);
+    int32_t* out = response.ptr<int32_t>(y);
+    for (int x = kRadius; x < gray.cols - kRadius; ++x) {
+      int v[16];
+      int sum = 0;
+      for (int k = 0; k < 16; ++k) {
+        v[k] = gray.ptr<uint8_t>(y + kRing[k][1])[x + kRing[k][0]];
+        sum += v[k];
+      }
+      int sr = 0;
+      for (int k = 0; k < 4; ++k) sr += std::abs((v[k] + v[k + 8]) - (v[k + 4] + v[k + 12]));
+      int dr = 0;
+      for (int k = 0; k < 8; ++k) dr += std::abs(v[k] - v[k + 8]);
+      // Local mean: the centre and its four neighbours, weighted to 16 like the ring's sum.
+      const int local =
+          c[x] + c[x - 1] + c[x + 1] + gray.ptr<uint8_t>(y - 1)[x] + gray.ptr<uint8_t>(y + 1)[x];
+      const int mean = std::abs(sum * 5 - local * 16) / 5;
+      const int r = sr - dr - mean;
+      out[x] = r;
+      best = std::max(best, r);
+    }
+  }
+  // A junction between squares 12 grey levels apart gives SR ~ 8 x 12; keep what reaches a
+  // fifth of the frame's best, so a faint clutter X does not hide behind a bright board.
+  const int threshold = std::max(96, best / 5);
+  std::vector<Junction> junctions;
+  for (int y = kRadius + 2; y < gray.rows - kRadius - 2; ++y) {
+    const int32_t* row = response.ptr<int32_t>(y);
+    for (int x = kRadius + 2; x < gray.cols - kRadius - 2; ++x) {
+      const int r = row[x];
+      if (r < threshold) continue;
+      bool peak = true;  // strict maximum of its 5 x 5 neighbourhood (ties: the first wins)
+      for (int dy = -2; dy <= 2 && peak; ++dy) {
+        const int32_t* nb = response.ptr<int32_t>(y + dy);
+        for (int dx = -2; dx <= 2; ++dx) {
+          if (dx == 0 && dy == 0) continue;
+          const int o = nb[x + dx];
+          if (o > r || (o == r && (dy < 0 || (dy == 0 && dx < 0)))) {
+            peak = false;
+            break;
+          }
+        }
+      }
+      if (peak) junctions.push_back({x, y, r});
+    }
+  }
+  if (junctions.size() < static_cast<std::size_t>(std::max(minJunctions, 2))) return regions;
+  if (junctions.size() > kMaxJunctions) {
+    std::nth_element(junctions.begin(), junctions.begin() + kMaxJunctions, junctions.end(),
+                     [](const Junction& a, const Junction& b) { return a.response > b.response; });
+    junctions.resize(kMaxJunctions);
+  }
+
+  const int n = static_cast<int>(junctions.size());
+  std::vector<double> nearest(static_cast<std::size_t>(n), 1e18);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const double dx = junctions[i].x - junctions[j].x;
+      const double dy = junctions[i].y - junctions[j].y;
+      const double d2 = dx * dx + dy * dy;
+      nearest[i] = std::min(nearest[i], d2);
+      nearest[j] = std::min(nearest[j], d2);
+    }
+  }
+  for (double& d : nearest) d = std::sqrt(d);
+  std::vector<int> parent(static_cast<std::size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const double reach = kLinkReach * std::min(nearest[i], nearest[j]);
+      const double dx = junctions[i].x - junctions[j].x;
+      const double dy = junctions[i].y - junctions[j].y;
+      if (dx * dx + dy * dy > reach * reach) continue;
+      const int a = find(parent, i);
+      const int b = find(parent, j);
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    }
+  }
+  std::vector<int> size(static_cast<std::size_t>(n), 0);
+  for (int i = 0; i < n; ++i) ++size[static_cast<std::size_t>(find(parent, i))];
+  std::vector<int> roots;
+  for (int i = 0; i < n; ++i) {
+    if (parent[static_cast<std::size_t>(i)] == i &&
+        size[static_cast<std::size_t>(i)] >= minJunctions)
+      roots.push_back(i);
+  }
+  std::sort(roots.begin(), roots.end(), [&](int a, int b) {
+    return size[static_cast<std::size_t>(a)] > size[static_cast<std::size_t>(b)];
+  });
+  if (static_cast<int>(roots.size()) > maxRegions)
+    roots.resize(static_cast<std::size_t>(maxRegions));
+  std::vector<double> spacing;
+  std::vector<int> members;
+  std::vector<double> c[4];  // step1 x, y and step2 x, y of every member
+  for (int root : roots) {
+    int x0 = gray.cols, y0 = gray.rows, x1 = 0, y1 = 0;
+    spacing.clear();
+    members.clear();
+    for (int i = 0; i < n; ++i) {
+      if (find(parent, i) != root) continue;
+      members.push_back(i);
+      x0 = std::min(x0, junctions[i].x);
+      y0 = std::min(y0, junctions[i].y);
+      x1 = std::max(x1, junctions[i].x);
+      y1 = std::max(y1, junctions[i].y);
+      spacing.push_back(nearest[i]);
+    }
+    std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
+    BoardRegion r;
+    r.spacingPx = spacing[spacing.size() / 2];
+    r.junctions = size[static_cast<std::size_t>(root)];
+    // The two grid steps: per member its nearest neighbour, then its nearest one at least 30
+    // degrees off that line; signs made consistent (step1 points right or down, the pair turns
+    // positively), medians per component.
+    for (auto& v : c) v.clear();
+    for (int i : members) {
+      double best1 = 1e18, best2 = 1e18;
+      double v1x = 0, v1y = 0, v2x = 0, v2y = 0;
+      for (int j : members) {
+        if (j == i) continue;
+        const double dx = junctions[j].x - junctions[i].x;
+        const double dy = junctions[j].y - junctions[i].y;
+        const double d2 = dx * dx + dy * dy;
+        if (d2 < best1) {
+          best1 = d2;
+          v1x = dx;
+          v1y = dy;
+        }
+      }
+      if (v1x < 0 || (v1x == 0 && v1y < 0)) {
+        v1x = -v1x;
+        v1y = -v1y;
+      }
+      for (int j : members) {
+        if (j == i) continue;
+        const double dx = junctions[j].x - junctions[i].x;
+        const double dy = junctions[j].y - junctions[i].y;
+        const double d2 = dx * dx + dy * dy;
+        const double cross = v1x * dy - v1y * dx;  // |sin| >= 0.5: 30 degrees or more off
+        if (d2 < best2 && cross * cross >= 0.25 * d2 * best1) {
+          best2 = d2;
+          v2x = cross > 0 ? dx : -dx;
+          v2y = cross > 0 ? dy : -dy;
+        }
+      }
+      if (best2 == 1e18) continue;
+      c[0].push_back(v1x);
+      c[1].push_back(v1y);
+      c[2].push_back(v2x);
+      c[3].push_back(v2y);
+    }
+    double m[4] = {r.spacingPx, 0, 0, r.spacingPx};
+    if (!c[0].empty()) {
+      for (int k = 0; k < 4; ++k) {
+        std::nth_element(c[k].begin(), c[k].begin() + c[k].size() / 2, c[k].end());
+        m[k] = c[k][c[k].size() / 2];
+      }
+    }
+    r.step1 = cv::Vec2d(m[0], m[1]);
+    r.step2 = cv::Vec2d(m[2], m[3]);
+    // The outer row of squares and a margin for the detector: two of the longer step each way
+    // (a foreshortened board's outer squares are long along one side), at least 8 px.
+    const double longer = std::max({r.spacingPx, cv::norm(r.step1), cv::norm(r.step2)});
+    const int margin = static_cast<int>(std::ceil(std::max(8.0, 2.0 * longer)));
+    r.roi = cv::Rect(
+        cv::Point(std::max(0, x0 - margin), std::max(0, y0 - margin)),
+        cv::Point(std::min(gray.cols, x1 + margin + 1), std::min(gray.rows, y1 + margin + 1)));
+    regions.push_back(r);
+  }
+  return regions;
+}
+
+}  // namespace edgetrack
