@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Per-frame cost of the checkerboard tracker against the prototype's method, on the same frames.
 #include <benchmark/benchmark.h>
+#include <opencv2/imgproc.hpp>
 
 #include "apps/common/bench_frames.h"
 #include "apps/common/heap.h"
@@ -66,18 +67,33 @@ void trackerRun(benchmark::State& state, bool withBoard, bool gridRefinement, bo
   state.counters["found"] = benchmark::Counter(found, benchmark::Counter::kAvgIterations);
 }
 
-// The grid refiner alone, on the corners the tracker found on each frame: the centred profiles
-// (fineEdge) against the fixed-band centroids they replaced.
+// The grid refiner alone, on the corners the tracker found on each frame, with the frames halved
+// (area-averaged): squares of ~7.8 px, a board at ~0.6 m, where the refiner reads centred
+// profiles (under 12 px); against the fixed-band centroids they replaced there.
 void gridRefinerRun(benchmark::State& state, bool centred) {
   const Frames& f = frames();
   std::string error;
   auto finder = CheckerboardTracker::create(1, BoardSpec{9, 6, 0.005}, {}, &error);
+  CameraModel half = f.camera;
+  half.width /= 2;
+  half.height /= 2;
+  half.fx *= 0.5;
+  half.fy *= 0.5;
+  half.cx = (half.cx + 0.5) * 0.5 - 0.5;
+  half.cy = (half.cy + 0.5) * 0.5 - 0.5;
+  std::vector<cv::Mat> images;
   std::vector<std::vector<cv::Point2f>> start;
   TargetObservation obs;
   for (const cv::Mat& frame : f.board) {
     finder->reset();
     finder->process(frame, f.camera, obs);
-    if (obs.found) start.push_back(finder->corners());
+    if (!obs.found) continue;
+    cv::Mat small;
+    cv::resize(frame, small, cv::Size(half.width, half.height), 0, 0, cv::INTER_AREA);
+    images.push_back(small);
+    start.push_back(finder->corners());
+    for (cv::Point2f& c : start.back())
+      c = (c + cv::Point2f(0.5f, 0.5f)) * 0.5f - cv::Point2f(0.5f, 0.5f);
   }
   if (start.empty()) {
     state.SkipWithError("no board found");
@@ -92,7 +108,7 @@ void gridRefinerRun(benchmark::State& state, bool centred) {
   for (auto _ : state) {
     const std::size_t k = i++ % start.size();
     corners = start[k];
-    refined += dut.refine(f.board[k], f.camera, corners) ? 1 : 0;
+    refined += dut.refine(images[k], half, corners) ? 1 : 0;
   }
   state.counters["refined"] = benchmark::Counter(refined, benchmark::Counter::kAvgIterations);
 }

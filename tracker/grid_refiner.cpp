@@ -19,10 +19,11 @@ using Homography = Eigen::Matrix3d;
 // read: at 0.3 the facing board at 0.675 m (squares of 6.9 px), defocused, had corners 0.03 px
 // off, at 0.4 0.007 px. Narrow enough that the next parallel edge, a square away, stays out.
 constexpr double kBandFraction = 0.4;
-// Centred-profile samples per segment at most (sampleSegmentFine): on the last pass, which
-// measures the corners, and on the passes before it, which only place its bands.
-constexpr int kMaxFineSamples = 6;
-constexpr int kMaxPlacingSamples = 3;
+// Squares (the smallest spacing) under which the narrow passes read centred profiles. On larger
+// squares the centroid's band is its full 3 px, far enough from a blurred edge for its levels,
+// and costs a fifth as much (bench/tracker_bench).
+constexpr double kCentredBelowPx = 12.0;
+constexpr double kMinSquarePx = 3.3;
 
 // Least-squares homography from grid coordinates (i, j) to image points with h33 = 1, both sides
 // normalised (Hartley). The grid's centre maps near the image centroid, i.e. near the normalised
@@ -142,9 +143,7 @@ int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b
 }
 
 int GridRefiner::sampleSegmentFine(const cv::Mat& gray, cv::Point2d a, cv::Point2d b,
-                                   double bandHalf, double margin, int maxSamples,
-                                   int profilePasses, int& attempted) {
-  attempted = 0;
+                                   double bandHalf, double margin) {
   const Eigen::Vector2d pa(a.x, a.y);
   const Eigen::Vector2d d = Eigen::Vector2d(b.x, b.y) - pa;
   const double length = d.norm();
@@ -163,23 +162,16 @@ int GridRefiner::sampleSegmentFine(const cv::Mat& gray, cv::Point2d a, cv::Point
   const Eigen::Vector2d minus = mid - bandHalf * normal;
   const double polarity =
       bilinear(gray, plus.x(), plus.y()) >= bilinear(gray, minus.x(), minus.y()) ? 1.0 : -1.0;
-  // Every pixel along a short segment, at most kMaxFineSamples spread along a long one: a line
-  // of ten segments has plenty, and each sample costs two profiles of ~13 reads.
-  const double from = margin * length;
-  const double span = (1 - 2 * margin) * length;
-  const int count = std::clamp(static_cast<int>(std::floor(span)) + 1, 1, maxSamples);
-  const double stepAlong = count > 1 ? span / (count - 1) : 0.0;
   int added = 0;
-  for (int k = 0; k < count; ++k) {
+  for (double t = std::ceil(margin * length); t <= (1 - margin) * length; t += 1.0) {
     if (samples_.size() == samples_.capacity()) break;  // the frame path does not allocate
-    ++attempted;
-    const Eigen::Vector2d q = pa + (from + k * stepAlong) * along;
+    const Eigen::Vector2d q = pa + t * along;
     if (!insideForBilinear(gray, q + reach * normal, 1) ||
         !insideForBilinear(gray, q - reach * normal, 1)) {
       continue;
     }
     EdgeLevels levels;
-    const double e = fineEdge(gray, q, normal, 0.0, bandHalf, polarity, profilePasses, levels, 0.5);
+    const double e = fineEdge(gray, q, normal, 0.0, bandHalf, polarity, 2, levels);
     if (!std::isfinite(e)) continue;
     const Eigen::Vector2d p = q + e * normal;
     samples_.emplace_back(p.x(), p.y());
@@ -252,11 +244,11 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
         minSpacing = std::min<double>(minSpacing, cv::norm(p - current[(j + 1) * nx_ + i]));
     }
   }
-  // The centroid passes' band, and the centred profiles' (the last pass, which measures the
-  // corners; the earlier ones only place the bands for it).
-  const double bandHalf = std::min(options_.bandHalfWidthPx, 0.3 * minSpacing);
-  const double fineBand = std::min(options_.bandHalfWidthPx, kBandFraction * minSpacing);
-  if (bandHalf < 1.0) return false;  // squares under ~3.5 px: nothing to gain, much to lose
+  const bool centred = options_.centredProfiles && minSpacing < kCentredBelowPx;
+  const double bandHalf =
+      std::min(options_.bandHalfWidthPx, (centred ? kBandFraction : 0.3) * minSpacing);
+  // Squares under ~3.3 px: nothing to gain, much to lose.
+  if (minSpacing < kMinSquarePx || bandHalf < 1.0) return false;
   // A wide first pass (tracking: the corners are only predicted) must still stay clear of the
   // next parallel edge, one square away.
   const double firstBand = std::clamp(searchHalfWidthPx, bandHalf, 0.45 * minSpacing);
@@ -269,14 +261,7 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
   const int passes = firstBand > bandHalf ? 2 : options_.passes;
   for (int pass = 0; pass < passes; ++pass) {
     const bool wide = pass == 0 && firstBand > bandHalf;
-    const bool fine = options_.centredProfiles && !wide;
-    const bool last = pass == passes - 1;
-    // The first narrow pass re-centres each profile once; the passes after it start within a
-    // few hundredths of a pixel of the edge, where re-centring changed the corners by under
-    // 0.001 px and cost twice the reads.
-    const bool placedByProfiles = pass > 0 && !(pass == 1 && firstBand > bandHalf);
-    const int profilePasses = placedByProfiles ? 1 : 2;
-    const double band = wide ? firstBand : fine ? fineBand : bandHalf;
+    const double band = wide ? firstBand : bandHalf;
     // Wide bands reach further along the line towards the crossing edges: sample less of it.
     const double margin = wide ? 0.35 : options_.segmentMargin;
     // The wide pass only re-centres the bands for the narrow one, which measures the corners:
@@ -299,16 +284,12 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
         const cv::Point2d a = rowLine ? grid_[gridIndex(s, index)] : grid_[gridIndex(index, s)];
         const cv::Point2d b =
             rowLine ? grid_[gridIndex(s + 1, index)] : grid_[gridIndex(index, s + 1)];
-        if (fine) {
-          int attempted = 0;
-          sampleSegmentFine(gray, a, b, band, margin, last ? kMaxFineSamples : kMaxPlacingSamples,
-                            profilePasses, attempted);
-          expected += attempted;
-        } else {
+        if (wide || !centred) {
           sampleSegment(gray, a, b, band, margin, stride);
-          expected +=
-              (1 - 2 * margin) * std::max(std::abs(b.x - a.x), std::abs(b.y - a.y)) / stride;
+        } else {
+          sampleSegmentFine(gray, a, b, band, margin);
         }
+        expected += (1 - 2 * margin) * std::max(std::abs(b.x - a.x), std::abs(b.y - a.y)) / stride;
       }
       // A real grid line shows its edge along nearly all of its length; a line found on only
       // part of it is another edge (the board's outline, a neighbouring line) or a blemish.

@@ -26,12 +26,12 @@ struct GridRefinerOptions {
   double maxCornerShiftPx = 1.5;
   /// Passes of sample -> fit; the second re-centres the bands on the first pass's lines.
   int passes = 2;
-  /// Edge samples from profiles along the edge's normal, exactly +-band wide and re-centred on
-  /// the edge (fineEdge), the band 0.4 of the smallest square, at most six per segment on the
-  /// last pass (three before it). false: every pass takes the centroid of differences over a
-  /// band of whole pixels around the predicted line, 0.3 of the smallest square (until 2026-12:
-  /// biased by up to 0.05 px under blur); kept as the baseline that bench/tracker_bench measures
-  /// against.
+  /// On squares under 12 px, each narrow pass's edge sample from a profile along the edge's
+  /// normal, exactly +-band wide and re-centred on the edge (fineEdge), the band 0.4 of the
+  /// smallest square; larger squares keep the centroid below, whose band is then 3 px. false: the
+  /// centroid of differences over a band of whole pixels around the predicted line, 0.3 of the
+  /// smallest square (until 2026-12: biased by up to 0.05 px under blur); kept as the baseline
+  /// that bench/tracker_bench measures against.
   bool centredProfiles = true;
 };
 
@@ -86,10 +86,10 @@ class GridRefiner {
   int sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf,
                     double margin, int stride);
   // The same, but each sample is fineEdge()'s: a profile along the segment's normal, exactly
-  // +-bandHalf wide and re-centred on the edge `profilePasses - 1` times, at most `maxSamples`
-  // spread along the segment. `attempted`: the places along the segment it tried.
+  // +-bandHalf wide and re-centred on the edge, every pixel along the segment (the narrow
+  // passes, which measure the corners).
   int sampleSegmentFine(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf,
-                        double margin, int maxSamples, int profilePasses, int& attempted);
+                        double margin);
   bool fitLine(std::size_t first, std::size_t last, Line& line, double& rms) const;
 
   int nx_;
