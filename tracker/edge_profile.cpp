@@ -11,8 +11,8 @@ namespace edgetrack {
 // unequally, and a defocus of 0.7 px moved a tag's edge by up to 0.08 px. After one re-centring
 // the worst case is 0.006 px, after two 0.005 px (a 1-D model of sigma 0.7).
 double fineEdge(const cv::Mat& g, const Eigen::Vector2d& q, const Eigen::Vector2d& n, double peak,
-                double halfWidth, double polarity, int passes, EdgeLevels& levels, double step) {
-  const double kFine = step;
+                double halfWidth, double polarity, int passes, EdgeLevels& levels) {
+  constexpr double kFine = 0.25;
   const int fine = static_cast<int>(std::round(2 * halfWidth / kFine));
   if (fine < 4 || fine >= kMaxEdgeProfile) return std::nan("");
   // The profile spans exactly +-window: a span of 2 x 2.2 px read in quarter pixels would end

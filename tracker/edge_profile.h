@@ -47,15 +47,12 @@ inline constexpr double kMinEdgeContrast = 12.0;
 /// when the image gets brighter along n, -1 when darker. NaN if the profile holds no such edge
 /// within a pixel of `peak`, or is too weak (kMinEdgeContrast).
 ///
-/// The profile spans exactly +-halfWidth (rounded to the reads' spacing) and is re-centred on its
+/// The profile spans exactly +-halfWidth (rounded to quarter pixels) and is re-centred on its
 /// own estimate `passes - 1` times: the levels are read at the window's ends, where a blurred edge
 /// has not quite levelled off, and only a window centred on the edge biases both ends alike.
 /// The caller keeps q + (peak +- (halfWidth + passes)) n inside the image (insideForBilinear).
 /// With `levels.fixed` the levels are not read but given.
-/// `step` is the spacing of the profile's reads (0.25 or 0.5 px; the half-width is rounded to
-/// half of it).
 double fineEdge(const cv::Mat& g, const Eigen::Vector2d& q, const Eigen::Vector2d& n, double peak,
-                double halfWidth, double polarity, int passes, EdgeLevels& levels,
-                double step = 0.25);
+                double halfWidth, double polarity, int passes, EdgeLevels& levels);
 
 }  // namespace edgetrack

@@ -21,8 +21,9 @@ using Homography = Eigen::Matrix3d;
 constexpr double kBandFraction = 0.4;
 // Squares (the smallest spacing) under which the narrow passes read centred profiles. On larger
 // squares the centroid's band is its full 3 px, far enough from a blurred edge for its levels,
-// and costs a fifth as much (bench/tracker_bench).
+// and far cheaper (bench/tracker_bench: 18 times on squares of ~7.8 px).
 constexpr double kCentredBelowPx = 12.0;
+// Squares under this: nothing to gain, much to lose.
 constexpr double kMinSquarePx = 3.3;
 
 // Least-squares homography from grid coordinates (i, j) to image points with h33 = 1, both sides
