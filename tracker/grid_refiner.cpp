@@ -19,6 +19,9 @@ using Homography = Eigen::Matrix3d;
 // read: at 0.3 the facing board at 0.675 m (squares of 6.9 px), defocused, had corners 0.03 px
 // off, at 0.4 0.007 px. Narrow enough that the next parallel edge, a square away, stays out.
 constexpr double kBandFraction = 0.4;
+// The centroid's band: its whole-pixel window around the predicted line must not reach the next
+// edge.
+constexpr double kCentroidBandFraction = 0.3;
 // Squares (the smallest spacing) under which the narrow passes read centred profiles. On larger
 // squares the centroid's band is its full 3 px, far enough from a blurred edge for its levels,
 // and far cheaper (bench/tracker_bench: 18 times on squares of ~7.8 px).
@@ -246,9 +249,8 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
     }
   }
   const bool centred = options_.centredProfiles && minSpacing < kCentredBelowPx;
-  const double bandHalf =
-      std::min(options_.bandHalfWidthPx, (centred ? kBandFraction : 0.3) * minSpacing);
-  // Squares under ~3.3 px: nothing to gain, much to lose.
+  const double bandHalf = std::min(options_.bandHalfWidthPx,
+                                   (centred ? kBandFraction : kCentroidBandFraction) * minSpacing);
   if (minSpacing < kMinSquarePx || bandHalf < 1.0) return false;
   // A wide first pass (tracking: the corners are only predicted) must still stay clear of the
   // next parallel edge, one square away.
