@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <numeric>
 
+#include "tracker/edge_profile.h"
+
 namespace edgetrack {
 namespace {
 
@@ -35,6 +37,88 @@ int find(std::vector<int>& parent, int i) {
     i = parent[static_cast<std::size_t>(i)];
   }
   return i;
+}
+
+// The mean of the middle half of `v` (reordered): robust like the median, but finer than the
+// whole pixels the junctions sit on.
+double interquartileMean(std::vector<double>& v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t lo = v.size() / 4;
+  const std::size_t hi = std::max(lo + 1, v.size() - v.size() / 4);
+  return std::accumulate(v.begin() + static_cast<std::ptrdiff_t>(lo),
+                         v.begin() + static_cast<std::ptrdiff_t>(hi), 0.0) /
+         static_cast<double>(hi - lo);
+}
+
+// Mean grey-level difference across the segment from each member junction along `v`, at a
+// quarter, half and three quarters of it, `offset` pixels either side. Large along the board's
+// grid lines (black one side, white the other), small along a diagonal (inside the squares).
+double edgeContrast(const cv::Mat& gray, const std::vector<Junction>& junctions,
+                    const std::vector<int>& members, const cv::Vec2d& v, double offset) {
+  const double length = cv::norm(v);
+  if (length < 1) return 0;
+  const cv::Vec2d n = cv::Vec2d(-v[1], v[0]) * (offset / length);
+  double sum = 0;
+  int count = 0;
+  for (int i : members) {
+    for (const double t : {0.25, 0.5, 0.75}) {
+      const cv::Vec2d q = cv::Vec2d(junctions[i].x, junctions[i].y) + t * v;
+      const cv::Vec2d a = q + n;
+      const cv::Vec2d b = q - n;
+      if (std::min({a[0], a[1], b[0], b[1]}) < 0 || std::max(a[0], b[0]) > gray.cols - 2 ||
+          std::max(a[1], b[1]) > gray.rows - 2) {
+        continue;
+      }
+      sum += std::abs(bilinear(gray, a[0], a[1]) - bilinear(gray, b[0], b[1]));
+      ++count;
+    }
+  }
+  return count > 0 ? sum / count : 0;
+}
+
+// The nearest neighbours give two short vectors of the junctions' lattice, but not always the
+// board's own steps: a board seen steeply and from the side is sheared so far that a diagonal
+// of its squares is the shortest vector (at 70 degrees of pitch near the frame's edge, a
+// diagonal of 6 px against steps of 14 and 16). Among the lattice's short vectors, the steps
+// are those along which the image has an edge all the way; warping by a diagonal instead
+// leaves the squares sheared and the detector fails. Returns them with step1 pointing right
+// or down and det([step1 step2]) > 0.
+void alignWithEdges(const cv::Mat& gray, const std::vector<Junction>& junctions,
+                    const std::vector<int>& members, const cv::Vec2d& b1, const cv::Vec2d& b2,
+                    cv::Vec2d& step1, cv::Vec2d& step2) {
+  step1 = b1;
+  step2 = b2;
+  const double area = std::abs(b1[0] * b2[1] - b1[1] * b2[0]);
+  if (area < 4) return;  // degenerate: keep what the neighbours said
+  struct Candidate {
+    int a, b;
+    double score;
+  };
+  std::vector<Candidate> candidates;
+  for (int a = 0; a <= 2; ++a) {
+    for (int b = -2; b <= 2; ++b) {
+      if ((a == 0 && b <= 0) || std::gcd(a, b) != 1) continue;  // one of each +-v, primitive
+      const cv::Vec2d v = a * b1 + b * b2;
+      // A quarter of the strip's width between parallel grid lines, within what blur allows.
+      const double offset = std::clamp(0.25 * area / cv::norm(v), 0.7, 2.0);
+      candidates.push_back({a, b, edgeContrast(gray, junctions, members, v, offset)});
+    }
+  }
+  const auto best =
+      std::max_element(candidates.begin(), candidates.end(),
+                       [](const Candidate& x, const Candidate& y) { return x.score < y.score; });
+  const Candidate* second = nullptr;
+  for (const Candidate& c : candidates) {
+    if (std::abs(best->a * c.b - best->b * c.a) != 1) continue;  // with best, a lattice basis
+    if (second == nullptr || c.score > second->score) second = &c;
+  }
+  if (second == nullptr) return;
+  cv::Vec2d s1 = best->a * b1 + best->b * b2;
+  cv::Vec2d s2 = second->a * b1 + second->b * b2;
+  if (s1[0] < 0 || (s1[0] == 0 && s1[1] < 0)) s1 = -s1;
+  if (s1[0] * s2[1] - s1[1] * s2[0] < 0) s2 = -s2;
+  step1 = s1;
+  step2 = s2;
 }
 
 }  // namespace
@@ -203,13 +287,10 @@ std::vector<BoardRegion> locateBoards(const cv::Mat& gray, int minJunctions, int
     }
     double m[4] = {r.spacingPx, 0, 0, r.spacingPx};
     if (!c[0].empty()) {
-      for (int k = 0; k < 4; ++k) {
-        std::nth_element(c[k].begin(), c[k].begin() + c[k].size() / 2, c[k].end());
-        m[k] = c[k][c[k].size() / 2];
-      }
+      for (int k = 0; k < 4; ++k) m[k] = interquartileMean(c[k]);
     }
-    r.step1 = cv::Vec2d(m[0], m[1]);
-    r.step2 = cv::Vec2d(m[2], m[3]);
+    alignWithEdges(gray, junctions, members, cv::Vec2d(m[0], m[1]), cv::Vec2d(m[2], m[3]), r.step1,
+                   r.step2);
     // The outer row of squares and a margin for the detector: two of the longer step each way
     // (a foreshortened board's outer squares are long along one side), at least 8 px.
     const double longer = std::max({r.spacingPx, cv::norm(r.step1), cv::norm(r.step2)});

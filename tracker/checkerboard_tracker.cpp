@@ -202,14 +202,7 @@ bool findCanonicalCorners(const cv::Mat& gray, const BoardSpec& board,
 
   // The window must stay inside the four squares around each corner, so it scales with the
   // smallest spacing the board shows (foreshortened or far boards have small squares).
-  double minSpacing = std::numeric_limits<double>::infinity();
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const cv::Point2f& p = corners[static_cast<std::size_t>(j * nx + i)];
-      if (i + 1 < nx) minSpacing = std::min(minSpacing, cv::norm(corners[j * nx + i + 1] - p));
-      if (j + 1 < ny) minSpacing = std::min(minSpacing, cv::norm(corners[(j + 1) * nx + i] - p));
-    }
-  }
+  const double minSpacing = gridLineSpacing(corners, nx, ny);
   if (!std::isfinite(minSpacing) || minSpacing < 2) return false;
   const int half =
       std::clamp(static_cast<int>(std::lround(options.subPixWindowFraction * minSpacing)),
@@ -407,8 +400,6 @@ bool CheckerboardTracker::track(const cv::Mat& gray, const CameraModel& camera,
                                    (previousPose_.isometry().inverse() * lastPose_.isometry()));
   }
   const Eigen::Isometry3d t = predicted.isometry();
-  double minSpacing = std::numeric_limits<double>::infinity();
-  const int nx = board_.innerCornersX;
   for (std::size_t n = 0; n < targetPoints_.size(); ++n) {
     const Eigen::Vector3d c = t * targetPoints_[n];
     if (!(c.z() > 0)) return false;
@@ -420,12 +411,8 @@ bool CheckerboardTracker::track(const cv::Mat& gray, const CameraModel& camera,
       return false;
     }
     canonical_[n] = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
-    if (n % nx != 0)
-      minSpacing = std::min<double>(minSpacing, cv::norm(canonical_[n] - canonical_[n - 1]));
-    if (n >= static_cast<std::size_t>(nx)) {
-      minSpacing = std::min<double>(minSpacing, cv::norm(canonical_[n] - canonical_[n - nx]));
-    }
   }
+  const double minSpacing = gridLineSpacing(canonical_, board_.innerCornersX, board_.innerCornersY);
   // Local refinement around the prediction: whole grid lines, searched up to 0.45 of a square
   // either side, so a board that moved less than that since the last frame is kept.
   if (!refiner_.refine(gray, camera, canonical_, nullptr, 0.45 * minSpacing)) return false;
@@ -487,12 +474,8 @@ bool CheckerboardTracker::searchBounded(const cv::Mat& gray, const CameraModel& 
     }
   } else {
     // The corners are from an older frame: use them as tracking mode uses a prediction.
-    double minSpacing = std::numeric_limits<double>::infinity();
-    const int nx = board_.innerCornersX;
-    for (std::size_t n = 1; n < canonical_.size(); ++n) {
-      if (n % nx != 0)
-        minSpacing = std::min<double>(minSpacing, cv::norm(canonical_[n] - canonical_[n - 1]));
-    }
+    const double minSpacing =
+        gridLineSpacing(canonical_, board_.innerCornersX, board_.innerCornersY);
     if (!refiner_.refine(gray, camera, canonical_, nullptr, 0.45 * minSpacing)) return false;
     if (!(squareContrast(gray, canonical_) >= options_.minColourContrast)) return false;
     out.flags |= obsflags::kGridRefined;

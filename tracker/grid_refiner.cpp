@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Dense>
 #include "tracker/distortion.h"
@@ -28,6 +29,53 @@ constexpr double kCentroidBandFraction = 0.3;
 constexpr double kCentredBelowPx = 12.0;
 // Squares under this: nothing to gain, much to lose.
 constexpr double kMinSquarePx = 3.3;
+
+// Closest a profile across one grid line may come to the edge of a line crossing it.
+constexpr double kCrossingClearancePx = 1.0;
+// Most of a segment's length that may be left out at either end, and the narrowest band kept.
+constexpr double kMaxSegmentMargin = 0.4;
+constexpr double kMinBandPx = 1.0;
+
+// Keeps the profiles across segment a-b clear of the lines crossing it at a and b (directions
+// ca, cb). A profile of half-width h a distance d from the crossing, read along p, comes within
+// d |u x c| - h |p x c| of the crossing line (u along the segment, c along the crossing line,
+// both unit). Profiles along pixel columns on a sheared board, whose lines cross at 25 degrees,
+// reach the crossing edge 4 px along the line; profiles along the crossing lines themselves
+// only come near where the two ends' crossing lines differ. Widens the margin, then narrows the
+// band; false when no band of kMinBandPx fits. `profile`: the unit direction of fine profiles
+// (sampleSegmentFine); zero for whole-pixel bands along pixel columns or rows (sampleSegment).
+bool clearOfCrossings(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& ca,
+                      const cv::Point2d& cb, const cv::Point2d& profile, double& margin,
+                      double& band) {
+  const cv::Point2d d = b - a;
+  const double length = cv::norm(d);
+  if (!(length > 0)) return false;
+  const cv::Point2d u = d / length;
+  const bool fine = profile != cv::Point2d();
+  const cv::Point2d p =
+      fine ? profile : (std::abs(d.x) >= std::abs(d.y) ? cv::Point2d(0, 1) : cv::Point2d(1, 0));
+  // The centroid's window is whole pixels around a rounded centre: up to ceil(h) + 0.5 away.
+  const double reach = fine ? band : std::ceil(band) + 0.5;
+  double sinC = 1, cosC = 0;  // the worse end: smallest |u x c| over largest |p x c|
+  for (const cv::Point2d& c : {ca, cb}) {
+    const double n = cv::norm(c);
+    if (!(n > 0)) continue;
+    const double s = std::abs(u.cross(c)) / n;
+    const double k = std::abs(p.cross(c)) / n;
+    if ((kCrossingClearancePx + reach * k) / s > (kCrossingClearancePx + reach * cosC) / sinC) {
+      sinC = s;
+      cosC = k;
+    }
+  }
+  if (!(sinC > 1e-3)) return false;
+  margin = std::max(margin, (kCrossingClearancePx + reach * cosC) / (sinC * length));
+  if (margin <= kMaxSegmentMargin) return true;
+  margin = kMaxSegmentMargin;
+  if (!(cosC > 1e-9)) return false;
+  const double fits = (kMaxSegmentMargin * length * sinC - kCrossingClearancePx) / cosC;
+  band = fine ? std::min(band, fits) : std::min(band, std::floor(fits - 0.5));
+  return band >= kMinBandPx;
+}
 
 // Least-squares homography from grid coordinates (i, j) to image points with h33 = 1, both sides
 // normalised (Hartley). The grid's centre maps near the image centroid, i.e. near the normalised
@@ -147,13 +195,13 @@ int GridRefiner::sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b
 }
 
 int GridRefiner::sampleSegmentFine(const cv::Mat& gray, cv::Point2d a, cv::Point2d b,
-                                   double bandHalf, double margin) {
+                                   cv::Point2d across, double bandHalf, double margin) {
   const Eigen::Vector2d pa(a.x, a.y);
   const Eigen::Vector2d d = Eigen::Vector2d(b.x, b.y) - pa;
   const double length = d.norm();
   if (length < 2.0) return 0;
   const Eigen::Vector2d along = d / length;
-  const Eigen::Vector2d normal(-along.y(), along.x());
+  const Eigen::Vector2d normal(across.x, across.y);  // not the normal on a sheared board
   // fineEdge re-centres by up to a pixel per pass: keep all it may read inside the image.
   const double reach = bandHalf + 2.5;
   const Eigen::Vector2d mid = pa + 0.5 * d;
@@ -167,7 +215,13 @@ int GridRefiner::sampleSegmentFine(const cv::Mat& gray, cv::Point2d a, cv::Point
   const double polarity =
       bilinear(gray, plus.x(), plus.y()) >= bilinear(gray, minus.x(), minus.y()) ? 1.0 : -1.0;
   int added = 0;
-  for (double t = std::ceil(margin * length); t <= (1 - margin) * length; t += 1.0) {
+  // A pixel apart, centred on the segment: on squares of 4-5 px the span between the margins
+  // is under 2 px, and starting at a whole pixel from the end could leave one sample where the
+  // span holds two.
+  const double span = (1 - 2 * margin) * length;
+  if (span < 0) return 0;
+  const double first = 0.5 * length - 0.5 * std::floor(span);
+  for (double t = first; t <= 0.5 * length + 0.5 * span + 1e-9; t += 1.0) {
     if (samples_.size() == samples_.capacity()) break;  // the frame path does not allocate
     const Eigen::Vector2d q = pa + t * along;
     if (!insideForBilinear(gray, q + reach * normal, 1) ||
@@ -214,6 +268,22 @@ bool GridRefiner::fitLine(std::size_t first, std::size_t last, Line& line, doubl
   return std::isfinite(line.c);
 }
 
+double gridLineSpacing(const std::vector<cv::Point2f>& corners, int nx, int ny) {
+  if (nx < 2 || ny < 2 || corners.size() != static_cast<std::size_t>(nx * ny)) return 0;
+  double spacing = std::numeric_limits<double>::infinity();
+  for (int j = 0; j + 1 < ny; ++j) {
+    for (int i = 0; i + 1 < nx; ++i) {
+      const cv::Point2f& p = corners[static_cast<std::size_t>(j * nx + i)];
+      const cv::Point2d a = corners[static_cast<std::size_t>(j * nx + i + 1)] - p;
+      const cv::Point2d b = corners[static_cast<std::size_t>((j + 1) * nx + i)] - p;
+      const double longer = std::max(cv::norm(a), cv::norm(b));
+      if (!(longer > 0)) return 0;
+      spacing = std::min(spacing, std::abs(a.cross(b)) / longer);
+    }
+  }
+  return spacing;
+}
+
 bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
                          std::vector<cv::Point2f>& corners, GridRefinerReport* report,
                          double searchHalfWidthPx) {
@@ -238,16 +308,7 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
   }
   std::copy(current.begin(), current.end(), start_.begin());  // for the shift check
 
-  double minSpacing = 1e9;
-  for (int j = 0; j < ny_; ++j) {
-    for (int i = 0; i < nx_; ++i) {
-      const cv::Point2f& p = current[static_cast<std::size_t>(j * nx_ + i)];
-      if (i + 1 < nx_)
-        minSpacing = std::min<double>(minSpacing, cv::norm(p - current[j * nx_ + i + 1]));
-      if (j + 1 < ny_)
-        minSpacing = std::min<double>(minSpacing, cv::norm(p - current[(j + 1) * nx_ + i]));
-    }
-  }
+  const double minSpacing = gridLineSpacing(current, nx_, ny_);
   const bool centred = options_.centredProfiles && minSpacing < kCentredBelowPx;
   const double bandHalf = std::min(options_.bandHalfWidthPx,
                                    (centred ? kBandFraction : kCentroidBandFraction) * minSpacing);
@@ -287,12 +348,32 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
         const cv::Point2d a = rowLine ? grid_[gridIndex(s, index)] : grid_[gridIndex(index, s)];
         const cv::Point2d b =
             rowLine ? grid_[gridIndex(s + 1, index)] : grid_[gridIndex(index, s + 1)];
-        if (wide || !centred) {
-          sampleSegment(gray, a, b, band, margin, stride);
+        const bool fine = !wide && centred;
+        // The grid lines crossing this one at either end.
+        const cv::Point2d ca =
+            rowLine ? grid_[gridIndex(s, index + 1)] - grid_[gridIndex(s, index - 1)]
+                    : grid_[gridIndex(index + 1, s)] - grid_[gridIndex(index - 1, s)];
+        const cv::Point2d cb =
+            rowLine ? grid_[gridIndex(s + 1, index + 1)] - grid_[gridIndex(s + 1, index - 1)]
+                    : grid_[gridIndex(index + 1, s + 1)] - grid_[gridIndex(index - 1, s + 1)];
+        // Profiles run along the crossing lines rather than the normal: parallel to the edges
+        // at the segment's ends, they never come closer to them, however sheared the board.
+        // Their band is stretched to keep its width across the edge.
+        if (!(cv::norm(ca) > 0 && cv::norm(cb) > 0 && cv::norm(b - a) > 0)) continue;
+        const cv::Point2d across = ca / cv::norm(ca) + cb / cv::norm(cb);
+        const cv::Point2d dir = across / cv::norm(across);
+        const double stretch = std::abs(dir.cross((b - a) / cv::norm(b - a)));
+        double segMargin = margin;
+        double segBand = fine ? band / std::max(stretch, 0.2) : band;
+        if (!clearOfCrossings(a, b, ca, cb, fine ? dir : cv::Point2d(), segMargin, segBand))
+          continue;
+        if (fine) {
+          sampleSegmentFine(gray, a, b, dir, segBand, segMargin);
         } else {
-          sampleSegmentFine(gray, a, b, band, margin);
+          sampleSegment(gray, a, b, segBand, segMargin, stride);
         }
-        expected += (1 - 2 * margin) * std::max(std::abs(b.x - a.x), std::abs(b.y - a.y)) / stride;
+        expected +=
+            (1 - 2 * segMargin) * std::max(std::abs(b.x - a.x), std::abs(b.y - a.y)) / stride;
       }
       // A real grid line shows its edge along nearly all of its length; a line found on only
       // part of it is another edge (the board's outline, a neighbouring line) or a blemish.

@@ -26,14 +26,24 @@ struct GridRefinerOptions {
   double maxCornerShiftPx = 1.5;
   /// Passes of sample -> fit; the second re-centres the bands on the first pass's lines.
   int passes = 2;
-  /// On squares under 12 px, each narrow pass's edge sample from a profile along the edge's
-  /// normal, exactly +-band wide and re-centred on the edge (fineEdge), the band 0.4 of the
-  /// smallest square; larger squares keep the centroid below, whose band is then 3 px. false: the
+  /// Where grid lines are under 12 px apart (gridLineSpacing), each narrow pass's edge sample
+  /// from a profile along the crossing grid lines (the normal on a face-on board), exactly as
+  /// wide across the edge as +-0.4 of that spacing and re-centred on the edge (fineEdge); wider
+  /// spacings keep the centroid below, whose band is then 3 px. false: the
   /// centroid of differences over a band of whole pixels around the predicted line, 0.3 of the
-  /// smallest square (until 2026-12: biased by up to 0.05 px under blur); kept as the baseline
+  /// smallest spacing (until 2026-12: biased by up to 0.05 px under blur); kept as the baseline
   /// that bench/tracker_bench measures against.
   bool centredProfiles = true;
 };
+
+/// The smallest distance between two neighbouring parallel grid lines of `corners` (row-major,
+/// x fastest): per cell of the inner-corner grid, the parallelogram's area over its longer side.
+/// For a board seen without shear that is the smallest square's side; a board seen steeply and
+/// from the side is sheared, and its squares are then much thinner than their sides (at 70
+/// degrees of pitch near the frame's edge, 5.5 px across sides of 14 and 16). Windows and bands
+/// around a corner or an edge must stay within this, or they reach the next line.
+double gridLineSpacing(const std::vector<cv::Point2f>& corners, int innerCornersX,
+                       int innerCornersY);
 
 /// What one refinement measured, for tests and the test bed.
 struct GridRefinerReport {
@@ -54,8 +64,12 @@ struct GridRefinerReport {
 /// intersections.
 ///
 /// Each edge sample is the centroid of the intensity differences across the edge along one pixel
-/// column (or row, for steep lines): for an edge blurred by any symmetric kernel, including the
-/// pixel's own box, that centroid is the edge's position at the column's centre.
+/// column (or row, for steep lines), or on small squares a centred profile (fineEdge): for an
+/// edge blurred by any symmetric kernel, including the pixel's own box, either is the edge's
+/// position. Near a corner the profiles keep clear of the crossing line's edge: on a sheared
+/// board (seen steeply and from the side) the lines cross at angles down to ~25 degrees, so the
+/// profiles there run along the crossing lines and the segments' ends are left out as far as
+/// that needs.
 ///
 /// With lens distortion the samples are undistorted before fitting and the intersections
 /// distorted back, so the returned corners are in the image like the input ones.
@@ -70,7 +84,7 @@ class GridRefiner {
   /// edge samples on a line, a line that does not fit, a corner that would move too far) they
   /// are left untouched and false is returned.
   /// `searchHalfWidthPx` widens the first pass's band for corners that are only predicted
-  /// (tracking mode): it is clamped to 0.45 of the smallest square, and the corners may then move
+  /// (tracking mode): it is clamped to 0.45 of the gridLineSpacing(), and the corners may then move
   /// that far.
   bool refine(const cv::Mat& gray, const CameraModel& camera, std::vector<cv::Point2f>& corners,
               GridRefinerReport* report = nullptr, double searchHalfWidthPx = 0);
@@ -85,11 +99,11 @@ class GridRefiner {
   // (or row); returns how many it added.
   int sampleSegment(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf,
                     double margin, int stride);
-  // The same, but each sample is fineEdge()'s: a profile along the segment's normal, exactly
-  // +-bandHalf wide and re-centred on the edge, every pixel along the segment (the narrow
-  // passes, which measure the corners).
-  int sampleSegmentFine(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, double bandHalf,
-                        double margin);
+  // The same, but each sample is fineEdge()'s: a profile along the unit direction `across`
+  // (the crossing grid lines'), exactly +-bandHalf long and re-centred on the edge, every pixel
+  // along the segment (the narrow passes, which measure the corners).
+  int sampleSegmentFine(const cv::Mat& gray, cv::Point2d a, cv::Point2d b, cv::Point2d across,
+                        double bandHalf, double margin);
   bool fitLine(std::size_t first, std::size_t last, Line& line, double& rms) const;
 
   int nx_;

@@ -89,6 +89,32 @@ TEST_F(BoardLocatorTest, MeasuresTheForeshorteningOfATiltedBoard) {
             0);
 }
 
+TEST_F(BoardLocatorTest, ReturnsTheBoardsStepsNotADiagonalOfAShearedBoard) {
+  // Pitched 70 degrees near the frame's left edge: the squares are parallelograms whose short
+  // diagonal (6 px) is the nearest neighbour of every junction, shorter than both sides.
+  Pose pose = boardPoseFacing(board_, 0.3, {0, -70 * kDeg, 0});
+  pose.positionM.x() -= 0.254;
+  const std::vector<cv::Point2f> truth = corners(pose);
+  const int centre = board_.innerCornersX * (board_.innerCornersY / 2) + board_.innerCornersX / 2;
+  const cv::Point2f a = truth[centre + 1] - truth[centre];
+  const cv::Point2f b = truth[centre + board_.innerCornersX] - truth[centre];
+  const cv::Vec2d along(a.x, a.y);
+  const cv::Vec2d down(b.x, b.y);
+  ASSERT_LT(cv::norm(along + down), 0.5 * std::min(cv::norm(along), cv::norm(down)));
+  const std::vector<BoardRegion> regions = locateBoards(renderBoard(board_, pose, camera_), 32, 3);
+  ASSERT_EQ(regions.size(), 1u);
+  // Each step is one of the board's two, either way round, to a tenth of its length.
+  for (const cv::Vec2d& step : {regions[0].step1, regions[0].step2}) {
+    double off = 1e9;
+    for (const cv::Vec2d& t : {along, down}) {
+      off = std::min({off, cv::norm(step - t) / cv::norm(t), cv::norm(step + t) / cv::norm(t)});
+    }
+    EXPECT_LT(off, 0.1) << step << " against " << along << " and " << down;
+  }
+  EXPECT_GT(regions[0].step1[0] * regions[0].step2[1] - regions[0].step1[1] * regions[0].step2[0],
+            0);
+}
+
 TEST_F(BoardLocatorTest, FindsNoBoardInNoiseOrOnAFlatFrame) {
   cv::Mat flat(camera_.height, camera_.width, CV_8UC1, cv::Scalar(128));
   EXPECT_TRUE(locateBoards(flat, 32, 3).empty());

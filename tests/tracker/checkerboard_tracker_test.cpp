@@ -238,6 +238,31 @@ TEST_F(CheckerboardTrackerTest, FindsANoisyFarBoardWithoutFastCheck) {
   EXPECT_LT(e.angleDeg, 1.0);
 }
 
+TEST_F(CheckerboardTrackerTest, FindsASteepBoardAtTheFramesEdgeWithoutFastCheck) {
+  // Pitched 70 degrees with its centre near the frame's left edge (u ~ 170 px): seen from the
+  // side, the squares are parallelograms 5.5 px thick whose diagonal (6 px) is shorter than
+  // their sides (14 and 16 px). The locator took that diagonal for a grid step, and the grid
+  // refiner's bands, sized by the sides, reached the next line: no pose at all.
+  CheckerboardOptions options;
+  options.fastCheck = false;
+  dut_ = make(options);
+  for (const double pitch : {-70.0, 70.0}) {
+    Pose truth = boardPoseFacing(board_, 0.3, {0, pitch * kDeg, 0});
+    truth.positionM.x() -= 0.254;
+    const TargetObservation o = track(renderBoard(board_, truth, camera_));
+    ASSERT_TRUE(o.found) << pitch;
+    EXPECT_TRUE(o.flags & obsflags::kGridRefined) << pitch;
+    const Errors e = errors(o, truth);
+    std::printf(
+        "[  figures ] pitch %.0f deg at the frame's edge: position error %.3f mm, angle "
+        "%.4f deg\n",
+        pitch, e.positionM * 1e3, e.angleDeg);
+    // The test bed's target within +-70 degrees is 0.2 degree; measured 0.006-0.007.
+    EXPECT_LT(e.positionM, 0.1e-3) << pitch;
+    EXPECT_LT(e.angleDeg, 0.05) << pitch;
+  }
+}
+
 TEST_F(CheckerboardTrackerTest, ReportsCovariance) {
   const Pose truth = boardPoseFacing(board_, 0.3, {0, 20 * kDeg, 0});
   const TargetObservation o = track(renderBoard(board_, truth, camera_));

@@ -31,13 +31,14 @@ class GridRefinerTest : public ::testing::Test {
   }
 
   // Renders the default board with its centre at `distanceM` and returns the true inner corners.
-  std::vector<cv::Point2f> render(double distanceM, const RollPitchYaw& angles) {
+  std::vector<cv::Point2f> render(double distanceM, const RollPitchYaw& angles,
+                                  const Eigen::Vector2d& centreM = {0.004, -0.003}) {
     Scene scene;
     scene.count = 1;
     scene.targets[0].id = 1;
     Pose pose;
     pose.orientation = orientationFromRollPitchYaw(angles);
-    pose.positionM = Eigen::Vector3d(0.004, -0.003, distanceM) -
+    pose.positionM = Eigen::Vector3d(centreM.x(), centreM.y(), distanceM) -
                      pose.orientation * checkerboardCentreM(scene.targets[0].board);
     scene.targets[0].pose = pose;
     EXPECT_EQ(renderer_->render(scene, PixelFormat::kGray8, image_.data, camera_.width), 0);
@@ -90,6 +91,54 @@ TEST_F(GridRefinerTest, RecoversCornersOfATiltedRolledBoard) {
     ASSERT_TRUE(dut_.refine(image_, camera_, corners)) << a.rollRad << " " << a.pitchRad;
     EXPECT_LT(rmsError(corners, truth), 0.01);
   }
+}
+
+TEST_F(GridRefinerTest, RefinesAShearedBoardSeenSteeplyFromTheSide) {
+  // Pitched 70 degrees near the frame's left edge: the grid lines cross at ~25 degrees and are
+  // 5.5 px apart across sides of 14-16 px. Bands sized by the sides reached the next line, and
+  // profiles near a corner read the crossing edge: the refiner gave up on every line. Profiles
+  // along the crossing lines keep clear of them along nearly all of each segment.
+  const auto truth = render(0.3, {0, -70 * kDeg, 0}, {-0.254, 0});
+  const double spacing = gridLineSpacing(truth, kNx, kNy);
+  EXPECT_GT(spacing, 4.5);
+  EXPECT_LT(spacing, 6.5);
+  auto corners = perturbed(truth, 0.1);
+  GridRefinerReport report;
+  ASSERT_TRUE(dut_.refine(image_, camera_, corners, &report));
+  EXPECT_EQ(report.linesFitted, kNx + kNy);
+  std::printf("[  figures ] sheared board: corner RMS %.4f px from %.4f px\n",
+              rmsError(corners, truth), rmsError(perturbed(truth, 0.1), truth));
+  EXPECT_LT(rmsError(corners, truth), 0.02);  // profiles along the normal: 0.058 px
+}
+
+TEST_F(GridRefinerTest, RefinesSquaresOfFourPixels) {
+  // 1.0 m and turned 30 degrees: squares of 4.7 by ~4 px, whose segments between the margins
+  // are under 2 px long. Sampling them from the first whole pixel past the margin left one
+  // profile on some where two fit, and the lines failed their sample count.
+  for (const RollPitchYaw& a :
+       {RollPitchYaw{0, 0, 30 * kDeg}, RollPitchYaw{10 * kDeg, 30 * kDeg, 0},
+        RollPitchYaw{-20 * kDeg, 20 * kDeg, 20 * kDeg}}) {
+    const auto truth = render(1.0, a);
+    cv::GaussianBlur(image_, image_, cv::Size(), 0.7, 0.7, cv::BORDER_REPLICATE);
+    auto corners = perturbed(truth, 0.1);
+    ASSERT_TRUE(dut_.refine(image_, camera_, corners)) << a.rollRad << " " << a.pitchRad;
+    EXPECT_LT(rmsError(corners, truth), 0.03);
+  }
+}
+
+TEST(GridLineSpacingTest, IsTheSideUnshearedAndTheThicknessSheared) {
+  // A 3 x 2 grid of 10 px squares; then the same sheared so that rows step (10, 0) and columns
+  // (8, 6): the rows are 6 px apart, the columns 60 / 10 = 6 px too.
+  std::vector<cv::Point2f> square, sheared;
+  for (int j = 0; j < 2; ++j) {
+    for (int i = 0; i < 3; ++i) {
+      square.emplace_back(10.0f * i, 10.0f * j);
+      sheared.emplace_back(10.0f * i + 8.0f * j, 6.0f * j);
+    }
+  }
+  EXPECT_NEAR(gridLineSpacing(square, 3, 2), 10.0, 1e-9);
+  EXPECT_NEAR(gridLineSpacing(sheared, 3, 2), 6.0, 1e-6);
+  EXPECT_EQ(gridLineSpacing(sheared, 2, 2), 0.0);  // wrong size
 }
 
 TEST_F(GridRefinerTest, WorksOnSmallSquaresFarAway) {
