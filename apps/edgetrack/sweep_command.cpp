@@ -147,7 +147,10 @@ int runSweepCommand(const SweepOptions& o) {
                   preset->sequence ? " (continuous sequences: one tracker instance per sequence)"
                                    : " (independent frames: the tracker reset before each)",
                   preset->description);
-  const std::string table = formatSummary(*preset, points);
+  std::string table = formatSummary(*preset, points);
+  if (const std::string views = formatViewAngles(samples, results); !views.empty()) {
+    table += "\n" + views;
+  }
   const std::string targetText = formatChecks(checks);
   std::ofstream((dir / "summary.md").string()) << header << table << "\n" << targetText;
   std::ofstream((dir / "targets.txt").string()) << targetText;

@@ -468,6 +468,10 @@ std::vector<Sample> expandPreset(const Preset& preset, const CameraModel& camera
                                     (v - camera.cy) / camera.fy * d, d);
     s.truth.orientation = q;
     s.truth.positionM = centreCam - q * centre;
+    if (preset.target == TargetType::kBoard || preset.target == TargetType::kTag) {
+      const double c = (q * Eigen::Vector3d::UnitZ()).dot(centreCam.normalized());
+      s.viewAngleDeg = std::acos(std::clamp(c, -1.0, 1.0)) / kDeg;
+    }
     s.seed = mix(preset.seed * 0x9e3779b97f4a7c15ull + s.index + 1);
     const Realism& r = preset.realism;
     s.motionBlurAngleDeg = r.motionBlurRandomAngle ? 180.0 * unit(mix(s.seed ^ 0xabcdefull))

@@ -155,6 +155,9 @@ struct Sample {
   double pitchDeg = 0;
   double yawDeg = 0;
   Pose truth;  ///< board frame -> camera frame
+  /// Between the line of sight to the target's centre and the target's +z (into the pattern):
+  /// 0 facing the camera, 90 edge-on, beyond 90 seen from behind. NaN for cubes and empty frames.
+  double viewAngleDeg = std::numeric_limits<double>::quiet_NaN();
   uint64_t seed = 0;
   double motionBlurAngleDeg = 0;
   uint32_t clutterSeed = 0;

@@ -355,7 +355,7 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
                "motion_blur_px,motion_blur_angle_deg,exposure,contrast,background,clutter_seed,"
                "light_x,light_y,light_z,ambient,diffuse,k1,k2,p1,p2,k3,supersamples,seed,"
                "target,lane,ambiguity,ambiguous,tracked,tag_count,err_pos_mm,"
-               "false_posed_0,false_raw_0,false_posed_1,false_raw_1\n");
+               "false_posed_0,false_raw_0,false_posed_1,false_raw_1,view_angle_deg\n");
   const Realism& re = preset.realism;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
@@ -395,8 +395,12 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
     } else {
       std::fprintf(f, ",");
     }
-    std::fprintf(f, "%u,%u,%u,%u\n", r.falsePosed[0], r.falseRaw[0], r.falsePosed[1],
-                 r.falseRaw[1]);
+    std::fprintf(f, "%u,%u,%u,%u,", r.falsePosed[0], r.falseRaw[0], r.falsePosed[1], r.falseRaw[1]);
+    if (std::isfinite(s.viewAngleDeg)) {
+      std::fprintf(f, "%.3f\n", s.viewAngleDeg);
+    } else {
+      std::fprintf(f, "\n");
+    }
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok && error != nullptr) *error = fmt::format("{}: write failed", path);
@@ -477,6 +481,35 @@ std::string formatSummary(const Preset& preset, const std::vector<PointSummary>&
         p.rms[0], p.rms[1], p.rms[2], p.rms[7], p.max[7], p.rms[3], p.rms[4], p.rms[5], p.max[6],
         p.flipped, p.meanAmbiguity, p.maxAmbiguity, p.ambiguous, p.tracked, p.meanTags,
         p.meanSolveMs);
+  }
+  return s;
+}
+
+std::string formatViewAngles(const std::vector<Sample>& samples,
+                             const std::vector<SampleResult>& results) {
+  constexpr int kBins = 10;  // 10 degrees each; the last holds everything seen from behind
+  int n[kBins] = {};
+  int found[kBins] = {};
+  double lo = 180, hi = 0;
+  for (std::size_t i = 0; i < samples.size() && i < results.size(); ++i) {
+    const double a = samples[i].viewAngleDeg;
+    if (!std::isfinite(a)) continue;
+    lo = std::min(lo, a);
+    hi = std::max(hi, a);
+    const int b = std::min(kBins - 1, static_cast<int>(a / 10));
+    ++n[b];
+    if (results[i].status == SampleStatus::kFound) ++found[b];
+  }
+  if (!(hi - lo >= 10)) return {};
+  std::string s =
+      "| view angle (line of sight to the target's normal) | n | found | detection |\n"
+      "|---|---|---|---|\n";
+  for (int b = 0; b < kBins; ++b) {
+    if (n[b] == 0) continue;
+    const std::string range = b + 1 < kBins ? fmt::format("{}-{} deg", 10 * b, 10 * b + 10)
+                                            : fmt::format("{} deg and more (from behind)", 10 * b);
+    s += fmt::format("| {} | {} | {} | {:.1f} % |\n", range, n[b], found[b],
+                     100.0 * found[b] / n[b]);
   }
   return s;
 }

@@ -73,6 +73,11 @@ bool writeSummaryCsv(const std::string& path, const std::vector<PointSummary>& p
 /// with `preset`, tag columns (ambiguity, tags used) and, for kEmpty, false detections.
 std::string formatSummary(const std::vector<PointSummary>& points);
 std::string formatSummary(const Preset& preset, const std::vector<PointSummary>& points);
+/// Markdown table of detection against Sample::viewAngleDeg in 10-degree bins (the last, 90
+/// and more, seen from behind): how steep a view the tracker reaches, whatever mix of pitch,
+/// yaw and screen position made it. Empty when the samples span less than 10 degrees.
+std::string formatViewAngles(const std::vector<Sample>& samples,
+                             const std::vector<SampleResult>& results);
 std::string formatChecks(const std::vector<TargetCheck>& checks);
 
 }  // namespace edgetrack::testbed

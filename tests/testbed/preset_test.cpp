@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 namespace edgetrack::testbed {
 namespace {
@@ -48,6 +49,38 @@ TEST(PresetTest, BuiltinSampleCountsAreTheIssues) {
   EXPECT_EQ(count("distance"), 900u);
   EXPECT_EQ(count("distance-far"), 900u);
   EXPECT_EQ(count("rotation"), (25u + 25u + 73u) * 36u);
+}
+
+TEST(PresetTest, ViewAngleIsTheTiltSeenAlongTheLineOfSight) {
+  // positions [1, 1] puts the board's centre on the optical axis; [2, 1] off it to either side.
+  const auto p = parsePreset(R"(
+name = "v"
+[[sweep]]
+vary = "pitch"
+from = -60
+to = 60
+steps = 5
+distance_m = 0.3
+positions = [1, 1]
+[[sweep]]
+vary = "distance"
+from = 0.3
+to = 0.3
+steps = 1
+positions = [2, 1]
+)",
+                             "v", nullptr);
+  ASSERT_TRUE(p);
+  const CameraModel c = CameraModel::fromVerticalFov(1920, 1080, 60);
+  const auto s = expandPreset(*p, c, defaultBoard());
+  ASSERT_EQ(s.size(), 7u);
+  for (int k = 0; k < 5; ++k) EXPECT_NEAR(s[k].viewAngleDeg, std::abs(s[k].pitchDeg), 1e-9);
+  for (int k = 5; k < 7; ++k) {
+    // Facing the camera's axis, but off it: seen as obliquely as the ray to it is off the axis.
+    EXPECT_NEAR(s[k].viewAngleDeg,
+                std::atan(std::abs(s[k].uPx - c.cx) / c.fx) * 180 / std::numbers::pi, 1e-9);
+    EXPECT_GT(s[k].viewAngleDeg, 10);
+  }
 }
 
 TEST(PresetTest, UnknownKeyIsAnErrorWithItsLine) {

@@ -163,6 +163,29 @@ TEST(SweepReportTest, WorstSampleAndLostFramesAreChecked) {
   EXPECT_NE(checks[2].measured.find("1 lost of 3"), std::string::npos) << checks[2].measured;
 }
 
+TEST(SweepReportTest, DetectionIsTabulatedByViewAngle) {
+  std::vector<Sample> s;
+  std::vector<SampleResult> r;
+  for (const double a : {5.0, 15.0, 17.0, 95.0, 170.0}) {
+    s.push_back(sampleAt(static_cast<uint32_t>(s.size()), SweepAxis::kYaw, a));
+    s.back().viewAngleDeg = a;
+    r.push_back(resultOf(s.back(), {0, 0, 0}, Eigen::Quaterniond::Identity()));
+  }
+  r[2].status = SampleStatus::kNotFound;
+  r[4].status = SampleStatus::kTimeout;
+  const std::string t = formatViewAngles(s, r);
+  EXPECT_NE(t.find("| 0-10 deg | 1 | 1 | 100.0 % |"), std::string::npos) << t;
+  EXPECT_NE(t.find("| 10-20 deg | 2 | 1 | 50.0 % |"), std::string::npos) << t;
+  EXPECT_NE(t.find("| 90 deg and more (from behind) | 2 | 1 | 50.0 % |"), std::string::npos) << t;
+  EXPECT_EQ(t.find("20-30"), std::string::npos) << t;  // empty bins are left out
+  // One bin's worth of angles, or none known (cubes): no table.
+  s.resize(1);
+  r.resize(1);
+  EXPECT_EQ(formatViewAngles(s, r), "");
+  s[0].viewAngleDeg = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(formatViewAngles(s, r), "");
+}
+
 TEST(SweepReportTest, FalseDetectionsOfTheFirstFamilyAreBounded) {
   Preset p;
   p.target = TargetType::kNone;
