@@ -13,11 +13,9 @@ foreach(preset repeat distance distance-far rotation)
   set_tests_properties(testbed_sweep_${preset} PROPERTIES ENVIRONMENT "${testbed_env}"
                                                           LABELS "testbed;e2e" TIMEOUT 600)
 endforeach()
-# Missed by today's tracker (docs/ACCURACY.md has the figures): rotation finds no board at
-# +-70 degrees of pitch at the reduced preset's two positions. Disabled, not deleted: enable
-# once the tracker meets it. (distance-far was disabled until the full search learnt to look at
-# twice the size when the first look fails.)
-set_tests_properties(testbed_sweep_rotation PROPERTIES DISABLED TRUE)
+# rotation was registered disabled until the fifth stop: at its two positions, the frame's
+# left and right edges, pitch +-70 is a sheared view that neither the locator nor the grid
+# refiner handled (docs/ACCURACY.md). distance-far was disabled until the third.
 # Issue 6's targets for tags and tagged objects, as reduced presets (presets/ctest/tag-*,
 # cube-turn): tag found in >= 99 % out to 2 m and position RMS <= 1 mm at 1 m; no IPPE flip
 # across rotation at 0.5 m; the cube through both full turns (one tracker instance each) with no
