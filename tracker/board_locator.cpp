@@ -39,6 +39,11 @@ int find(std::vector<int>& parent, int i) {
   return i;
 }
 
+double median(std::vector<double>& v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 // The mean of the middle half of `v` (reordered): robust like the median, but finer than the
 // whole pixels the junctions sit on.
 double interquartileMean(std::vector<double>& v) {
@@ -48,6 +53,35 @@ double interquartileMean(std::vector<double>& v) {
   return std::accumulate(v.begin() + static_cast<std::ptrdiff_t>(lo),
                          v.begin() + static_cast<std::ptrdiff_t>(hi), 0.0) /
          static_cast<double>(hi - lo);
+}
+
+// `step` to a fraction of a pixel: the interquartile mean, per component, of every member's
+// vector to the junction nearest to itself plus `step` (within a third of a step). Only
+// vectors of this one step take part: per-component statistics of each junction's nearest
+// neighbour mix the two steps where they are of nearly equal length.
+cv::Vec2d refineStep(const std::vector<Junction>& junctions, const std::vector<int>& members,
+                     const cv::Vec2d& step, std::vector<double>& xs, std::vector<double>& ys) {
+  xs.clear();
+  ys.clear();
+  const double reach2 = cv::norm(step) * cv::norm(step) / 9;
+  for (int i : members) {
+    double best = reach2;
+    cv::Vec2d found;
+    for (int j : members) {
+      const cv::Vec2d v(junctions[j].x - junctions[i].x, junctions[j].y - junctions[i].y);
+      const double d2 = (v[0] - step[0]) * (v[0] - step[0]) + (v[1] - step[1]) * (v[1] - step[1]);
+      if (j != i && d2 < best) {
+        best = d2;
+        found = v;
+      }
+    }
+    if (best < reach2) {
+      xs.push_back(found[0]);
+      ys.push_back(found[1]);
+    }
+  }
+  if (xs.size() < 3) return step;
+  return {interquartileMean(xs), interquartileMean(ys)};
 }
 
 // Mean grey-level difference across the segment from each member junction along `v`, at a
@@ -287,10 +321,12 @@ std::vector<BoardRegion> locateBoards(const cv::Mat& gray, int minJunctions, int
     }
     double m[4] = {r.spacingPx, 0, 0, r.spacingPx};
     if (!c[0].empty()) {
-      for (int k = 0; k < 4; ++k) m[k] = interquartileMean(c[k]);
+      for (int k = 0; k < 4; ++k) m[k] = median(c[k]);
     }
     alignWithEdges(gray, junctions, members, cv::Vec2d(m[0], m[1]), cv::Vec2d(m[2], m[3]), r.step1,
                    r.step2);
+    r.step1 = refineStep(junctions, members, r.step1, c[0], c[1]);
+    r.step2 = refineStep(junctions, members, r.step2, c[2], c[3]);
     // The outer row of squares and a margin for the detector: two of the longer step each way
     // (a foreshortened board's outer squares are long along one side), at least 8 px.
     const double longer = std::max({r.spacingPx, cv::norm(r.step1), cv::norm(r.step2)});

@@ -4,6 +4,8 @@ edgetrack_add_test(testbed_preset_test SOURCES preset_test.cpp LIBS edgetrack_te
                    LABEL testbed)
 edgetrack_add_test(testbed_sweep_report_test SOURCES sweep_report_test.cpp LIBS edgetrack_testbed
                    LABEL testbed)
+edgetrack_add_test(testbed_hard_sample_test SOURCES hard_sample_test.cpp LIBS edgetrack_testbed
+                   LABEL testbed)
 
 # Each reduced preset (presets/ctest/, a few dozen samples) through `edgetrack sweep --check`.
 set(testbed_env "EDGETRACK=$<TARGET_FILE:edgetrack>;PRESETS=${PROJECT_SOURCE_DIR}/presets")
