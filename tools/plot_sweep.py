@@ -124,6 +124,52 @@ def plot_empty(rows, out, title, written):
     written.append(name)
 
 
+def plot_view_angles(src, out, title, written):
+    """Detection and angular error against the view angle (samples.csv's view_angle_deg): how
+    steep a view is found, whatever mix of tilt and screen position made it."""
+    path = os.path.join(src, "samples.csv")
+    if not os.path.exists(path):
+        return
+    rows = [r for r in load(path) if r.get("view_angle_deg", "") != ""]
+    if not rows:
+        return
+    angles = [float(r["view_angle_deg"]) for r in rows]
+    if max(angles) - min(angles) < 10:
+        return
+    step = 5
+    bins = {}
+    for r, a in zip(rows, angles):
+        b = bins.setdefault(int(a // step), [0, 0, []])
+        b[0] += 1
+        if r["found"] == "1":
+            b[1] += 1
+            b[2].append(float(r["err_angle_deg"]))
+    keys = sorted(bins)
+    centres = [step * k + step / 2 for k in keys]
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ax1.plot(centres, [100 * bins[k][1] / bins[k][0] for k in keys], "-o", ms=3, color="black")
+    ax1.axvline(90, color="grey", ls=":", lw=1)
+    ax1.set_ylabel("found (%)")
+    ax1.set_ylim(-5, 105)
+    ax1.grid(True, alpha=0.3)
+    found = [(c, bins[k][2]) for c, k in zip(centres, keys) if bins[k][2]]
+    ax2.plot([c for c, _ in found], [max(e) for _, e in found], ":", color="tab:red",
+             label="max total angle")
+    ax2.plot([c for c, _ in found], [(sum(x * x for x in e) / len(e)) ** 0.5 for _, e in found],
+             "-o", ms=3, color="tab:red", label="RMS total angle")
+    ax2.set_yscale("symlog", linthresh=1e-3)
+    ax2.set_ylabel("angular error (deg)")
+    ax2.set_xlabel("view angle: line of sight to the board's normal (deg; past 90 from behind)")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize=8)
+    fig.suptitle(f"{title}: against the view angle ({step} degree bins)")
+    fig.tight_layout()
+    name = os.path.join(out, f"{title}-view-angle.png")
+    fig.savefig(name, dpi=72)
+    plt.close(fig)
+    written.append(name)
+
+
 def main():
     if len(sys.argv) < 2:
         sys.exit("usage: plot_sweep.py SWEEP_DIR [OUT_DIR]")
@@ -201,6 +247,7 @@ def main():
         written.append(name)
     plot_sequences(src, out, title, written)
     plot_empty(rows, out, title, written)
+    plot_view_angles(src, out, title, written)
     for name in written:
         print(f"wrote {name}")
 
