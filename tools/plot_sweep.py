@@ -30,6 +30,14 @@ def num(r, key, default=0.0):
     return float(v) if v not in ("", None) else default
 
 
+def save(fig, suptitle, name, written):
+    fig.suptitle(suptitle)
+    fig.tight_layout()
+    fig.savefig(name, dpi=72)
+    plt.close(fig)
+    written.append(name)
+
+
 def plot_sequences(src, out, title, written):
     # Sequences: samples sharing a lane, in order; one figure per swept axis.
     path = os.path.join(src, "samples.csv")
@@ -56,11 +64,6 @@ def plot_sequences(src, out, title, written):
         ax1.set_ylabel("position error (mm)")
         ax1.grid(True, alpha=0.3)
         ax2.plot(x, ang, "-", color="tab:orange", label="orientation error")
-        if tags:
-            # The other IPPE solution of a tag would show here as an error of about twice the
-            # tilt: the total angle of the worst sample at each point.
-            ax2.plot(x, [err(r, "max_angle_deg") for r in pts], "-", color="black", lw=1,
-                     label="max total angle")
         ax2.set_ylabel("angular error (deg)")
         ax2.grid(True, alpha=0.3)
         lost = [xx for xx, f in zip(x, found) if not f]
@@ -74,27 +77,9 @@ def plot_sequences(src, out, title, written):
         ax3.set_xlabel(f"{axis} (deg)")
         ax3.grid(True, alpha=0.3)
         ax3.legend(fontsize=8)
-        if tags:
-            ax3.set_xlabel("")
-            ax4.plot(x, [num(r, "mean_ambiguity") for r in pts], "-o", ms=3, color="tab:brown",
-                     label="ambiguity, mean")
-            ax4.plot(x, [num(r, "max_ambiguity") for r in pts], ":", color="tab:brown",
-                     label="ambiguity, max")
-            n = [max(1, int(r["found"])) for r in pts]
-            ax4.plot(x, [int(num(r, "ambiguous")) / k for r, k in zip(pts, n)], "-",
-                     color="tab:red", label="flagged ambiguous (fraction)")
-            ax4.set_ylabel("ambiguity (0..1)")
-            ax4.set_ylim(-0.05, 1.05)
-            ax4.set_xlabel(f"{axis} ({unit})")
-            ax4.grid(True, alpha=0.3)
-            ax4.legend(fontsize=8)
-        fig.suptitle(f"{title}: sequence over {axis}, lane {seq[0]['lane']} "
-                     f"({len(lost)} lost of {len(seq)}, red lines)")
-        fig.tight_layout()
-        name = os.path.join(out, f"{title}-sequence-{axis}-{seq[0]['lane']}.png")
-        fig.savefig(name, dpi=72)
-        plt.close(fig)
-        written.append(name)
+        lane = seq[0]["lane"]
+        save(fig, f"{title}: sequence over {axis}, lane {lane} ({len(lost)} lost of {len(seq)}, "
+             "red lines)", os.path.join(out, f"{title}-sequence-{axis}-{lane}.png"), written)
 
 
 def plot_empty(rows, out, title, written):
@@ -116,12 +101,8 @@ def plot_empty(rows, out, title, written):
     ax.set_ylabel("false detections")
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3, axis="y")
-    fig.suptitle(f"{title}: false detections on frames without a tag")
-    fig.tight_layout()
-    name = os.path.join(out, f"{title}-false.png")
-    fig.savefig(name, dpi=72)
-    plt.close(fig)
-    written.append(name)
+    save(fig, f"{title}: false detections on frames without a tag",
+         os.path.join(out, f"{title}-false.png"), written)
 
 
 def plot_view_angles(src, out, title, written):
@@ -162,12 +143,8 @@ def plot_view_angles(src, out, title, written):
     ax2.set_xlabel("view angle: line of sight to the board's normal (deg; past 90 from behind)")
     ax2.grid(True, alpha=0.3)
     ax2.legend(fontsize=8)
-    fig.suptitle(f"{title}: against the view angle ({step} degree bins)")
-    fig.tight_layout()
-    name = os.path.join(out, f"{title}-view-angle.png")
-    fig.savefig(name, dpi=72)
-    plt.close(fig)
-    written.append(name)
+    save(fig, f"{title}: against the view angle ({step} degree bins)",
+         os.path.join(out, f"{title}-view-angle.png"), written)
 
 
 def main():
@@ -239,12 +216,8 @@ def main():
             ax4.set_xlabel(f"{axis} ({unit})")
             ax4.grid(True, alpha=0.3)
             ax4.legend(fontsize=8)
-        fig.suptitle(f"{title}: error against {axis}")
-        fig.tight_layout()
-        name = os.path.join(out, f"{title}-{axis}.png")
-        fig.savefig(name, dpi=72)
-        plt.close(fig)
-        written.append(name)
+        save(fig, f"{title}: error against {axis}", os.path.join(out, f"{title}-{axis}.png"),
+             written)
     plot_sequences(src, out, title, written)
     plot_empty(rows, out, title, written)
     plot_view_angles(src, out, title, written)

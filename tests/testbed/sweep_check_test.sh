@@ -14,14 +14,23 @@ if [ "$rc" -eq 0 ]; then pass "$name ($profile) meets its targets"; else
   fail "$name ($profile): exit $rc"
   sed 's/^/     | /' "$tmp/stderr" | head -20
 fi
-# A second run writes the same estimates: the chain is deterministic.
+# A second run writes the same estimates: the chain is deterministic. It also plots, and the
+# plots must come out (tools/plot_sweep.py, matplotlib).
 cp "$out/samples.csv" "$tmp/first.csv"
 "$EDGETRACK" sweep --preset-file "$PRESETS/ctest/$name.toml" --profile "$profile" \
-  --out "$out" >/dev/null 2>&1
+  --out "$out" --plot >"$tmp/plot.log" 2>&1
+plot_rc=$?
 if cut -d, -f1-36 "$tmp/first.csv" | cmp -s - <(cut -d, -f1-36 "$out/samples.csv"); then
   pass "a second run gives identical estimates"
 else
   fail "a second run gave other estimates"
+fi
+pngs=$(find "$out" -name '*.png' | wc -l)
+want=1
+[ "$name" = repeat ] && want=0 # one pose: nothing to plot against
+if [ "$plot_rc" -eq 0 ] && [ "$pngs" -ge "$want" ]; then pass "plotted ($pngs PNG files)"; else
+  fail "plotting: exit $plot_rc, $pngs PNG files"
+  grep -v '^|' "$tmp/plot.log" | tail -5 | sed 's/^/     | /'
 fi
 for f in samples.csv summary.csv summary.md targets.txt; do
   [ -s "$out/$f" ] && pass "wrote $f" || fail "no $f"
