@@ -36,32 +36,27 @@ constexpr double kCrossingClearancePx = 1.0;
 constexpr double kMaxSegmentMargin = 0.4;
 constexpr double kMinBandPx = 1.0;
 
-// Keeps the profiles across segment a-b clear of the lines crossing it at a and b (directions
-// ca, cb). A profile of half-width h a distance d from the crossing, read along p, comes within
-// d |u x c| - h |p x c| of the crossing line (u along the segment, c along the crossing line,
-// both unit). Profiles along pixel columns on a sheared board, whose lines cross at 25 degrees,
-// reach the crossing edge 4 px along the line; profiles along the crossing lines themselves
-// only come near where the two ends' crossing lines differ. Widens the margin, then narrows the
-// band; false when no band of kMinBandPx fits. `profile`: the unit direction of fine profiles
-// (sampleSegmentFine); zero for whole-pixel bands along pixel columns or rows (sampleSegment).
-bool clearOfCrossings(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& ca,
+// Keeps the profiles across a segment (unit direction u, `length` px) clear of the lines crossing
+// it at its ends (unit directions ca, cb). A profile of half-width h a distance d from the
+// crossing, read along p, comes within d |u x c| - h |p x c| of the crossing line (u along the
+// segment, c along the crossing line, both unit). Profiles along pixel columns on a sheared board,
+// whose lines cross at 25 degrees, reach the crossing edge 4 px along the line; profiles along the
+// crossing lines themselves only come near where the two ends' crossing lines differ. Widens the
+// margin, then narrows the band; false when no band of kMinBandPx fits. `profile`: the unit
+// direction of fine profiles (sampleSegmentFine); zero for whole-pixel bands along pixel columns or
+// rows (sampleSegment).
+bool clearOfCrossings(const cv::Point2d& u, double length, const cv::Point2d& ca,
                       const cv::Point2d& cb, const cv::Point2d& profile, double& margin,
                       double& band) {
-  const cv::Point2d d = b - a;
-  const double length = cv::norm(d);
-  if (!(length > 0)) return false;
-  const cv::Point2d u = d / length;
   const bool fine = profile != cv::Point2d();
   const cv::Point2d p =
-      fine ? profile : (std::abs(d.x) >= std::abs(d.y) ? cv::Point2d(0, 1) : cv::Point2d(1, 0));
+      fine ? profile : (std::abs(u.x) >= std::abs(u.y) ? cv::Point2d(0, 1) : cv::Point2d(1, 0));
   // The centroid's window is whole pixels around a rounded centre: up to ceil(h) + 0.5 away.
   const double reach = fine ? band : std::ceil(band) + 0.5;
   double sinC = 1, cosC = 0;  // the worse end: smallest |u x c| over largest |p x c|
   for (const cv::Point2d& c : {ca, cb}) {
-    const double n = cv::norm(c);
-    if (!(n > 0)) continue;
-    const double s = std::abs(u.cross(c)) / n;
-    const double k = std::abs(p.cross(c)) / n;
+    const double s = std::abs(u.cross(c));
+    const double k = std::abs(p.cross(c));
     if ((kCrossingClearancePx + reach * k) / s > (kCrossingClearancePx + reach * cosC) / sinC) {
       sinC = s;
       cosC = k;
@@ -359,14 +354,18 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
         // Profiles run along the crossing lines rather than the normal: parallel to the edges
         // at the segment's ends, they never come closer to them, however sheared the board.
         // Their band is stretched to keep its width across the edge.
-        if (!(cv::norm(ca) > 0 && cv::norm(cb) > 0 && cv::norm(b - a) > 0)) continue;
-        const cv::Point2d across = ca / cv::norm(ca) + cb / cv::norm(cb);
-        const cv::Point2d dir = across / cv::norm(across);
-        const double stretch = std::abs(dir.cross((b - a) / cv::norm(b - a)));
+        const double la = cv::norm(ca), lb = cv::norm(cb), length = cv::norm(b - a);
+        if (!(la > 0 && lb > 0 && length > 0)) continue;
+        const cv::Point2d ua = ca / la, ub = cb / lb, u = (b - a) / length;
         double segMargin = margin;
-        double segBand = fine ? band / std::max(stretch, 0.2) : band;
-        if (!clearOfCrossings(a, b, ca, cb, fine ? dir : cv::Point2d(), segMargin, segBand))
-          continue;
+        double segBand = band;
+        cv::Point2d dir;  // zero: the centroid's pixel columns or rows
+        if (fine) {
+          dir = ua + ub;
+          dir /= cv::norm(dir);
+          segBand = band / std::max(std::abs(dir.cross(u)), 0.2);
+        }
+        if (!clearOfCrossings(u, length, ua, ub, dir, segMargin, segBand)) continue;
         if (fine) {
           sampleSegmentFine(gray, a, b, dir, segBand, segMargin);
         } else {
