@@ -2,6 +2,8 @@
 # The test bed: its library, and reduced presets that fail when accuracy falls below the targets.
 edgetrack_add_test(testbed_preset_test SOURCES preset_test.cpp LIBS edgetrack_testbed
                    LABEL testbed)
+target_compile_definitions(testbed_preset_test
+                           PRIVATE EDGETRACK_PRESETS_DIR="${PROJECT_SOURCE_DIR}/presets")
 edgetrack_add_test(testbed_sweep_report_test SOURCES sweep_report_test.cpp LIBS edgetrack_testbed
                    LABEL testbed)
 edgetrack_add_test(testbed_hard_sample_test SOURCES hard_sample_test.cpp LIBS edgetrack_testbed

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 
 namespace edgetrack::testbed {
@@ -49,6 +50,23 @@ TEST(PresetTest, BuiltinSampleCountsAreTheIssues) {
   EXPECT_EQ(count("distance"), 900u);
   EXPECT_EQ(count("distance-far"), 900u);
   EXPECT_EQ(count("rotation"), (25u + 25u + 73u) * 36u);
+}
+
+TEST(PresetTest, EveryPresetFileParses) {
+  // The files ctest and the documentation run with --preset-file: a typo in a key must show
+  // here, not halfway through a documented command.
+  int files = 0;
+  for (const char* dir : {"ctest", "ablation"}) {
+    for (const auto& e :
+         std::filesystem::directory_iterator(std::filesystem::path(EDGETRACK_PRESETS_DIR) / dir)) {
+      if (e.path().extension() != ".toml") continue;
+      std::string error;
+      const auto p = loadPresetFile(e.path().string(), &error);
+      EXPECT_TRUE(p) << e.path() << ": " << error;
+      ++files;
+    }
+  }
+  EXPECT_GE(files, 14);
 }
 
 TEST(PresetTest, ViewAngleIsTheTiltSeenAlongTheLineOfSight) {
