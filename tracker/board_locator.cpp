@@ -3,6 +3,7 @@
 #include "tracker/board_locator.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -128,21 +129,23 @@ void alignWithEdges(const cv::Mat& gray, const std::vector<Junction>& junctions,
     int a, b;
     double score;
   };
-  std::vector<Candidate> candidates;
+  std::array<Candidate, 8> candidates{};
+  std::size_t count = 0;
   for (int a = 0; a <= 2; ++a) {
     for (int b = -2; b <= 2; ++b) {
       if ((a == 0 && b <= 0) || std::gcd(a, b) != 1) continue;  // one of each +-v, primitive
       const cv::Vec2d v = a * b1 + b * b2;
       // A quarter of the strip's width between parallel grid lines, within what blur allows.
       const double offset = std::clamp(0.25 * area / cv::norm(v), 0.7, 2.0);
-      candidates.push_back({a, b, edgeContrast(gray, junctions, members, v, offset)});
+      candidates[count++] = {a, b, edgeContrast(gray, junctions, members, v, offset)};
     }
   }
   const auto best =
-      std::max_element(candidates.begin(), candidates.end(),
+      std::max_element(candidates.begin(), candidates.begin() + count,
                        [](const Candidate& x, const Candidate& y) { return x.score < y.score; });
   const Candidate* second = nullptr;
-  for (const Candidate& c : candidates) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const Candidate& c = candidates[k];
     if (std::abs(best->a * c.b - best->b * c.a) != 1) continue;  // with best, a lattice basis
     if (second == nullptr || c.score > second->score) second = &c;
   }

@@ -16,9 +16,13 @@ struct BoardRegion {
   cv::Rect roi;          ///< the cluster's bounds plus two spacings each way, clipped
   double spacingPx = 0;  ///< median distance from a junction to its nearest neighbour
   int junctions = 0;     ///< junctions in the cluster
-  /// The grid's two steps in the image (pixels), medians over the cluster: each junction's
-  /// nearest neighbour, and its nearest one at least 30 degrees off that direction;
-  /// det([step1 step2]) > 0. A foreshortened board has one short and one long step.
+  /// The grid's two steps in the image (pixels): two short vectors of the junctions' lattice
+  /// (medians over the cluster of each junction's nearest neighbour, and its nearest one at
+  /// least 30 degrees off that direction), replaced by the pair of small combinations of them
+  /// along which the image shows an edge all the way (on a sheared board a square's diagonal is
+  /// the shortest vector), each then refined to a fraction of a pixel from the vectors that
+  /// match it. step1 points right or down; det([step1 step2]) > 0. A foreshortened board has
+  /// one short and one long step.
   cv::Vec2d step1;
   cv::Vec2d step2;
 };
