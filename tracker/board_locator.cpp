@@ -100,10 +100,8 @@ double edgeContrast(const cv::Mat& gray, const std::vector<Junction>& junctions,
       const cv::Vec2d q = cv::Vec2d(junctions[i].x, junctions[i].y) + t * v;
       const cv::Vec2d a = q + n;
       const cv::Vec2d b = q - n;
-      if (std::min({a[0], a[1], b[0], b[1]}) < 0 || std::max(a[0], b[0]) > gray.cols - 2 ||
-          std::max(a[1], b[1]) > gray.rows - 2) {
+      if (!insideForBilinear(gray, {a[0], a[1]}, 0) || !insideForBilinear(gray, {b[0], b[1]}, 0))
         continue;
-      }
       sum += std::abs(bilinear(gray, a[0], a[1]) - bilinear(gray, b[0], b[1]));
       ++count;
     }
