@@ -174,6 +174,13 @@ def main():
                      label=f"RMS {name}")
             ax1.plot(x, [err(r, f"max_{name}_mm") for r in pts], ":", color=colour,
                      label=f"max |{name}|")
+        if "rms_range_mm" in pts[0]:
+            # The same error along the line of sight and across it: a single camera's
+            # position error is nearly all range, which shows in x and y at the frame's edges.
+            ax1.plot(x, [err(r, "rms_range_mm") for r in pts], "--", color="black",
+                     label="RMS along sight")
+            ax1.plot(x, [err(r, "rms_lateral_mm") for r in pts], "--", color="grey",
+                     label="RMS across sight")
         ax1.set_ylabel("position error (mm)")
         ax1.set_yscale("symlog", linthresh=1e-3)
         ax1.legend(ncol=3, fontsize=8)

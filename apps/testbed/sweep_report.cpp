@@ -18,8 +18,9 @@ namespace edgetrack::testbed {
 namespace {
 
 constexpr double kRad2Deg = 180.0 / std::numbers::pi;
-const char* const kAxisNames[8] = {"x_mm",      "y_mm",    "z_mm",      "roll_deg",
-                                   "pitch_deg", "yaw_deg", "angle_deg", "pos_mm"};
+const char* const kAxisNames[PointSummary::kErrors] = {
+    "x_mm",    "y_mm",      "z_mm",   "roll_deg", "pitch_deg",
+    "yaw_deg", "angle_deg", "pos_mm", "range_mm", "lateral_mm"};
 
 Eigen::Quaterniond estimateOrientation(const SampleResult& r) {
   return Eigen::Quaterniond(r.orientationWxyz[0], r.orientationWxyz[1], r.orientationWxyz[2],
@@ -49,6 +50,13 @@ SampleError sampleError(const Sample& sample, const SampleResult& result, double
   e.yMm = d.y() * 1e3;
   e.zMm = d.z() * 1e3;
   e.positionMm = d.norm() * 1e3;
+  const double distance = sample.truth.positionM.norm();
+  if (distance > 0) {
+    const Eigen::Vector3d sight = sample.truth.positionM / distance;
+    const double along = d.dot(sight);
+    e.rangeMm = along * 1e3;
+    e.lateralMm = (d - along * sight).norm() * 1e3;
+  }
   const Eigen::Quaterniond q = estimateOrientation(result);
   const Eigen::Quaterniond delta = q * sample.truth.orientation.normalized().conjugate();
   const RollPitchYaw rpy = rollPitchYawFromOrientation(delta);
@@ -65,7 +73,7 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
   // Keyed by (axis, value) in the order points first appear.
   std::vector<PointSummary> points;
   std::map<std::pair<int, double>, std::size_t> at;
-  std::vector<std::vector<std::array<double, 8>>> errors;
+  std::vector<std::vector<std::array<double, PointSummary::kErrors>>> errors;
   std::vector<double> ambiguitySum, tagSum;
   std::vector<double> solveMs;
   for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -112,8 +120,8 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
       ++p.flipped;
       continue;
     }
-    errors[it->second].push_back(
-        {e.xMm, e.yMm, e.zMm, e.rollDeg, e.pitchDeg, e.yawDeg, e.angleDeg, e.positionMm});
+    errors[it->second].push_back({e.xMm, e.yMm, e.zMm, e.rollDeg, e.pitchDeg, e.yawDeg, e.angleDeg,
+                                  e.positionMm, e.rangeMm, e.lateralMm});
   }
   for (std::size_t k = 0; k < points.size(); ++k) {
     PointSummary& p = points[k];
@@ -124,7 +132,7 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
     }
     const auto& es = errors[k];
     if (es.empty()) continue;
-    for (int a = 0; a < 8; ++a) {
+    for (int a = 0; a < PointSummary::kErrors; ++a) {
       double sum = 0, sum2 = 0, mx = 0;
       for (const auto& e : es) {
         sum += e[a];
@@ -355,7 +363,8 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
                "motion_blur_px,motion_blur_angle_deg,exposure,contrast,background,clutter_seed,"
                "light_x,light_y,light_z,ambient,diffuse,k1,k2,p1,p2,k3,supersamples,seed,"
                "target,lane,ambiguity,ambiguous,tracked,tag_count,err_pos_mm,"
-               "false_posed_0,false_raw_0,false_posed_1,false_raw_1,view_angle_deg\n");
+               "false_posed_0,false_raw_0,false_posed_1,false_raw_1,view_angle_deg,"
+               "err_range_mm,err_lateral_mm\n");
   const Realism& re = preset.realism;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
@@ -396,10 +405,11 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
       std::fprintf(f, ",");
     }
     std::fprintf(f, "%u,%u,%u,%u,", r.falsePosed[0], r.falseRaw[0], r.falsePosed[1], r.falseRaw[1]);
-    if (std::isfinite(s.viewAngleDeg)) {
-      std::fprintf(f, "%.3f\n", s.viewAngleDeg);
+    if (std::isfinite(s.viewAngleDeg)) std::fprintf(f, "%.3f", s.viewAngleDeg);
+    if (found) {
+      std::fprintf(f, ",%.6f,%.6f\n", e.rangeMm, e.lateralMm);
     } else {
-      std::fprintf(f, "\n");
+      std::fprintf(f, ",,\n");
     }
   }
   const bool ok = std::fclose(f) == 0;
@@ -422,7 +432,9 @@ bool writeSummaryCsv(const std::string& path, const std::vector<PointSummary>& p
   for (const PointSummary& p : points) {
     std::fprintf(f, "%s,%.6g,%d,%d,%d,%d,%.4f", sweepAxisName(p.axis), p.value, p.samples, p.found,
                  p.timeouts, p.flipped, p.detectionRate());
-    for (int a = 0; a < 8; ++a) std::fprintf(f, ",%.6f,%.6f,%.6f", p.rms[a], p.stddev[a], p.max[a]);
+    for (int a = 0; a < PointSummary::kErrors; ++a) {
+      std::fprintf(f, ",%.6f,%.6f,%.6f", p.rms[a], p.stddev[a], p.max[a]);
+    }
     std::fprintf(f, ",%.3f,%.4f,%.5f,%.5f,%d,%d,%.3f,%d,%d,%d,%d\n", p.meanSolveMs, p.distanceM,
                  p.meanAmbiguity, p.maxAmbiguity, p.ambiguous, p.tracked, p.meanTags,
                  p.falsePosed[0], p.falseRaw[0], p.falsePosed[1], p.falseRaw[1]);
@@ -434,17 +446,18 @@ bool writeSummaryCsv(const std::string& path, const std::vector<PointSummary>& p
 
 std::string formatSummary(const std::vector<PointSummary>& points) {
   std::string s =
-      "| point | n | found | RMS x mm | RMS y mm | RMS z mm | max \\|p\\| mm | RMS roll deg | RMS "
-      "pitch deg | RMS yaw deg | max angle deg | flipped | solve ms |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "| point | n | found | RMS x mm | RMS y mm | RMS z mm | max \\|p\\| mm | RMS range mm | RMS "
+      "lateral mm | RMS roll deg | RMS pitch deg | RMS yaw deg | max angle deg | flipped | solve "
+      "ms |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const PointSummary& p : points) {
     const double maxPos = std::max({p.max[0], p.max[1], p.max[2]});
     s += fmt::format(
-        "| {} {} | {} | {:.0f} % | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.4f} "
-        "| {:.4f} | {:.4f} | {} | {:.1f} |\n",
+        "| {} {} | {} | {:.0f} % | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.4f} "
+        "| {:.4f} | {:.4f} | {:.4f} | {} | {:.1f} |\n",
         sweepAxisName(p.axis), valueText(p.axis, p.value), p.samples, 100 * p.detectionRate(),
-        p.rms[0], p.rms[1], p.rms[2], maxPos, p.rms[3], p.rms[4], p.rms[5], p.max[6], p.flipped,
-        p.meanSolveMs);
+        p.rms[0], p.rms[1], p.rms[2], maxPos, p.rms[8], p.rms[9], p.rms[3], p.rms[4], p.rms[5],
+        p.max[6], p.flipped, p.meanSolveMs);
   }
   return s;
 }

@@ -18,6 +18,11 @@ struct SampleError {
   double rollDeg = 0, pitchDeg = 0, yawDeg = 0;
   double angleDeg = 0;
   double positionMm = 0;  ///< length of the position error
+  /// The position error split along the line of sight (camera centre to the true origin):
+  /// `rangeMm` its signed part along it (+ = estimated farther), `lateralMm` the length of the
+  /// rest. A single camera measures range far less well than direction, so at the frame's
+  /// edges, where the line of sight leans ~45 degrees, a range error is nearly as large in x.
+  double rangeMm = 0, lateralMm = 0;
   /// turned by more than flipAngleDeg (Targets::flipAngleDeg): a board's wrong origin, a
   /// mirrored pose, a tag's other IPPE solution
   bool flipped = false;
@@ -33,9 +38,10 @@ struct PointSummary {
   int found = 0;
   int timeouts = 0;
   int flipped = 0;
-  /// x, y, z (mm), roll, pitch, yaw (deg), angle (deg), |position| (mm): over found, unflipped
-  /// samples.
-  double rms[8] = {}, stddev[8] = {}, max[8] = {};
+  /// x, y, z (mm), roll, pitch, yaw (deg), angle (deg), |position|, range, lateral (mm; see
+  /// SampleError): over found, unflipped samples.
+  static constexpr int kErrors = 10;
+  double rms[kErrors] = {}, stddev[kErrors] = {}, max[kErrors] = {};
   double meanSolveMs = 0;
   double distanceM = 0;  ///< of the point's samples (all share it unless distance varies)
   /// Tags and cubes: TargetObservation::ambiguity over found samples, how many were flagged

@@ -51,6 +51,30 @@ TEST(SweepReportTest, ErrorsAreEstimateMinusTruthPerAxis) {
   EXPECT_FALSE(e.flipped);
 }
 
+TEST(SweepReportTest, PositionErrorSplitsAlongAndAcrossTheLineOfSight) {
+  const Sample s = sampleAt(0, SweepAxis::kDistance, 0.3);
+  const Eigen::Vector3d sight = s.truth.positionM.normalized();
+  const Eigen::Vector3d across = sight.cross(Eigen::Vector3d::UnitX()).normalized();
+  // 1 mm nearer than the truth along the line of sight, 0.5 mm across it.
+  const Eigen::Vector3d d = -0.001 * sight + 0.0005 * across;
+  const auto e = sampleError(s, resultOf(s, d, Eigen::Quaterniond::Identity()));
+  EXPECT_NEAR(e.rangeMm, -1.0, 1e-9);
+  EXPECT_NEAR(e.lateralMm, 0.5, 1e-9);
+  EXPECT_NEAR(e.xMm, d.x() * 1e3, 1e-9);
+  EXPECT_NEAR(std::hypot(e.rangeMm, e.lateralMm), e.positionMm, 1e-9);
+  // Per point: the RMS of each, and the range's mean shows in its spread (here a bias only).
+  const std::vector<Sample> samples = {s, sampleAt(1, SweepAxis::kDistance, 0.3)};
+  const std::vector<SampleResult> results = {
+      resultOf(samples[0], d, Eigen::Quaterniond::Identity()),
+      resultOf(samples[1], d, Eigen::Quaterniond::Identity())};
+  const auto points = summarise(samples, results);
+  ASSERT_EQ(points.size(), 1u);
+  EXPECT_NEAR(points[0].rms[8], 1.0, 1e-9);
+  EXPECT_NEAR(points[0].stddev[8], 0.0, 1e-6);
+  EXPECT_NEAR(points[0].max[8], 1.0, 1e-9);
+  EXPECT_NEAR(points[0].rms[9], 0.5, 1e-9);
+}
+
 TEST(SweepReportTest, HalfTurnIsFlipped) {
   const Sample s = sampleAt(0, SweepAxis::kRoll, 90);
   const auto e = sampleError(
