@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -29,6 +30,7 @@ struct SweepOptions {
   std::string outDir;
   int jobs = 2;
   double timeoutS = 0;
+  std::vector<int> positions;
   bool check = false;
   bool plot = false;
   bool list = false;
@@ -105,6 +107,10 @@ int runSweepCommand(const SweepOptions& o) {
     preset->realism = realismProfile(o.profile);
   }
   if (o.timeoutS > 0) preset->solveTimeoutS = o.timeoutS;
+  if (!o.positions.empty() && !overridePositions(*preset, o.positions[0], o.positions[1])) {
+    std::fprintf(stderr, "edgetrack sweep: --positions takes two counts from 1 to 100\n");
+    return kExitUsage;
+  }
   const auto board = BoardSpec::parse(preset->boardText, &error);
   const CameraModel camera = presetCamera(*preset);
   const std::vector<Sample> samples = expandPreset(*preset, camera, *board);
@@ -192,6 +198,10 @@ CommandRunner addSweepCommand(CLI::App& app) {
   sub->add_option("--timeout-s", o->timeoutS,
                   "per-sample solve limit in seconds (default: the preset's)")
       ->check(CLI::PositiveNumber);
+  sub->add_option("--positions", o->positions,
+                  "board centres across the frame, X,Y (default: the preset's)")
+      ->expected(2)
+      ->delimiter(',');
   sub->add_flag("--check", o->check, "exit 1 if any of the preset's targets is missed");
   sub->add_flag("--plot", o->plot, "write PNG plots with tools/plot_sweep.py (matplotlib)");
   sub->add_option("--plot-script", o->plotScript, "the plotting script")->capture_default_str();

@@ -378,6 +378,16 @@ CameraModel presetCamera(const Preset& preset) {
   return c;
 }
 
+bool overridePositions(Preset& preset, int x, int y) {
+  if (x < 1 || y < 1 || x > 100 || y > 100) return false;
+  for (SweepBlock& b : preset.blocks) {
+    if (b.vary == SweepAxis::kRandom || b.vary == SweepAxis::kEmpty) continue;
+    b.positionsX = x;
+    b.positionsY = y;
+  }
+  return true;
+}
+
 std::vector<Sample> expandPreset(const Preset& preset, const CameraModel& camera,
                                  const BoardSpec& board) {
   // What must stay in view: the outline of the target (target frame) around its centre.

@@ -186,4 +186,10 @@ CameraModel presetCamera(const Preset& preset);
 std::vector<Sample> expandPreset(const Preset& preset, const CameraModel& camera,
                                  const BoardSpec& board);
 
+/// Places every block's board at x by y positions across the frame instead of the preset's own
+/// (`edgetrack sweep --positions`): a denser screen grid for a figure the preset's 36 places
+/// leave noisy. Blocks that place the board at random, or show none, are left as they are.
+/// Returns false (and changes nothing) unless 1 <= x, y <= 100.
+bool overridePositions(Preset& preset, int x, int y);
+
 }  // namespace edgetrack::testbed

@@ -52,6 +52,27 @@ TEST(PresetTest, BuiltinSampleCountsAreTheIssues) {
   EXPECT_EQ(count("rotation"), (25u + 25u + 73u) * 36u);
 }
 
+TEST(PresetTest, PositionsCanBeOverriddenExceptWhereTheBoardIsRandom) {
+  const CameraModel c = presetCamera(*builtinPreset("distance", nullptr));
+  auto distance = builtinPreset("distance", nullptr);
+  ASSERT_TRUE(overridePositions(*distance, 12, 3));
+  const auto s = expandPreset(*distance, c, defaultBoard());
+  EXPECT_EQ(s.size(), 25u * 12 * 3);
+  EXPECT_LT(s[0].uPx, s[1].uPx);  // x fastest, spread across the frame
+  EXPECT_NEAR(s[11].vPx, s[0].vPx, 1e-9);
+  EXPECT_GT(s[12].vPx, s[0].vPx);
+  // Out of range: refused, and the preset keeps its own.
+  auto repeat = builtinPreset("repeat", nullptr);
+  EXPECT_FALSE(overridePositions(*repeat, 0, 4));
+  EXPECT_FALSE(overridePositions(*repeat, 4, 101));
+  EXPECT_EQ(expandPreset(*repeat, c, defaultBoard()).size(), 30u);
+  // Blocks that place the board at random or show none keep their counts.
+  auto falses = builtinPreset("tag-false", nullptr);
+  const std::size_t before = expandPreset(*falses, c, defaultBoard()).size();
+  ASSERT_TRUE(overridePositions(*falses, 5, 5));
+  EXPECT_EQ(expandPreset(*falses, c, defaultBoard()).size(), before);
+}
+
 TEST(PresetTest, EveryPresetFileParses) {
   // The files ctest and the documentation run with --preset-file: a typo in a key must show
   // here, not halfway through a documented command.
