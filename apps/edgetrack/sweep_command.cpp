@@ -157,6 +157,9 @@ int runSweepCommand(const SweepOptions& o) {
   if (const std::string views = formatViewAngles(samples, results); !views.empty()) {
     table += "\n" + views;
   }
+  if (const std::string honest = formatCovarianceCheck(points); !honest.empty()) {
+    table += "\n" + honest;
+  }
   const std::string targetText = formatChecks(checks);
   std::ofstream((dir / "summary.md").string()) << header << table << "\n" << targetText;
   std::ofstream((dir / "targets.txt").string()) << targetText;

@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include <fmt/format.h>
+#include <Eigen/Cholesky>
 
 #include "tracker/observation.h"
 
@@ -18,6 +19,8 @@ namespace edgetrack::testbed {
 namespace {
 
 constexpr double kRad2Deg = 180.0 / std::numbers::pi;
+// 95 % quantile of chi-square with 3 degrees of freedom.
+constexpr double kChiSquare95 = 7.814727903251178;
 const char* const kAxisNames[PointSummary::kErrors] = {
     "x_mm",    "y_mm",      "z_mm",   "roll_deg", "pitch_deg",
     "yaw_deg", "angle_deg", "pos_mm", "range_mm", "lateral_mm"};
@@ -65,6 +68,15 @@ SampleError sampleError(const Sample& sample, const SampleResult& result, double
   e.yawDeg = rpy.yawRad * kRad2Deg;
   e.angleDeg = rotationAngleBetween(q, sample.truth.orientation) * kRad2Deg;
   e.flipped = e.angleDeg > flipAngleDeg;
+  if (result.covarianceValid) {
+    const Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> c(result.covariance);
+    const Eigen::AngleAxisd turn(delta.normalized());
+    const Eigen::Vector3d r = turn.angle() * turn.axis();
+    const Eigen::LDLT<Eigen::Matrix3d> cp(c.topLeftCorner<3, 3>());
+    const Eigen::LDLT<Eigen::Matrix3d> cr(c.bottomRightCorner<3, 3>());
+    if (cp.info() == Eigen::Success && cp.isPositive()) e.neesPosition = d.dot(cp.solve(d));
+    if (cr.info() == Eigen::Success && cr.isPositive()) e.neesOrientation = r.dot(cr.solve(r));
+  }
   return e;
 }
 
@@ -74,7 +86,7 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
   std::vector<PointSummary> points;
   std::map<std::pair<int, double>, std::size_t> at;
   std::vector<std::vector<std::array<double, PointSummary::kErrors>>> errors;
-  std::vector<double> ambiguitySum, tagSum;
+  std::vector<double> ambiguitySum, tagSum, neesPositionSum, neesOrientationSum;
   std::vector<double> solveMs;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
@@ -94,6 +106,8 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
       solveMs.push_back(0);
       ambiguitySum.push_back(0);
       tagSum.push_back(0);
+      neesPositionSum.push_back(0);
+      neesOrientationSum.push_back(0);
     }
     PointSummary& p = points[it->second];
     const SampleResult& r = results[i];
@@ -120,6 +134,13 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
       ++p.flipped;
       continue;
     }
+    if (std::isfinite(e.neesPosition) && std::isfinite(e.neesOrientation)) {
+      ++p.withCovariance;
+      neesPositionSum[it->second] += e.neesPosition;
+      neesOrientationSum[it->second] += e.neesOrientation;
+      if (e.neesPosition <= kChiSquare95) ++p.within95Position;
+      if (e.neesOrientation <= kChiSquare95) ++p.within95Orientation;
+    }
     errors[it->second].push_back({e.xMm, e.yMm, e.zMm, e.rollDeg, e.pitchDeg, e.yawDeg, e.angleDeg,
                                   e.positionMm, e.rangeMm, e.lateralMm});
   }
@@ -129,6 +150,10 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
     if (p.axis != SweepAxis::kEmpty && p.found > 0) {
       p.meanAmbiguity = ambiguitySum[k] / p.found;
       p.meanTags = tagSum[k] / p.found;
+    }
+    if (p.withCovariance > 0) {
+      p.meanNeesPosition = neesPositionSum[k] / p.withCovariance;
+      p.meanNeesOrientation = neesOrientationSum[k] / p.withCovariance;
     }
     const auto& es = errors[k];
     if (es.empty()) continue;
@@ -364,7 +389,7 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
                "light_x,light_y,light_z,ambient,diffuse,k1,k2,p1,p2,k3,supersamples,seed,"
                "target,lane,ambiguity,ambiguous,tracked,tag_count,err_pos_mm,"
                "false_posed_0,false_raw_0,false_posed_1,false_raw_1,view_angle_deg,"
-               "err_range_mm,err_lateral_mm\n");
+               "err_range_mm,err_lateral_mm,nees_position,nees_orientation\n");
   const Realism& re = preset.realism;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
@@ -407,7 +432,12 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
     std::fprintf(f, "%u,%u,%u,%u,", r.falsePosed[0], r.falseRaw[0], r.falsePosed[1], r.falseRaw[1]);
     if (std::isfinite(s.viewAngleDeg)) std::fprintf(f, "%.3f", s.viewAngleDeg);
     if (found) {
-      std::fprintf(f, ",%.6f,%.6f\n", e.rangeMm, e.lateralMm);
+      std::fprintf(f, ",%.6f,%.6f", e.rangeMm, e.lateralMm);
+    } else {
+      std::fprintf(f, ",,");
+    }
+    if (std::isfinite(e.neesPosition) && std::isfinite(e.neesOrientation)) {
+      std::fprintf(f, ",%.4f,%.4f\n", e.neesPosition, e.neesOrientation);
     } else {
       std::fprintf(f, ",,\n");
     }
@@ -428,16 +458,19 @@ bool writeSummaryCsv(const std::string& path, const std::vector<PointSummary>& p
   for (const char* a : kAxisNames) std::fprintf(f, ",rms_%s,std_%s,max_%s", a, a, a);
   std::fprintf(f,
                ",mean_solve_ms,distance_m,mean_ambiguity,max_ambiguity,ambiguous,tracked,"
-               "mean_tags,false_posed_0,false_raw_0,false_posed_1,false_raw_1\n");
+               "mean_tags,false_posed_0,false_raw_0,false_posed_1,false_raw_1,with_covariance,"
+               "mean_nees_position,mean_nees_orientation,within95_position,within95_orientation\n");
   for (const PointSummary& p : points) {
     std::fprintf(f, "%s,%.6g,%d,%d,%d,%d,%.4f", sweepAxisName(p.axis), p.value, p.samples, p.found,
                  p.timeouts, p.flipped, p.detectionRate());
     for (int a = 0; a < PointSummary::kErrors; ++a) {
       std::fprintf(f, ",%.6f,%.6f,%.6f", p.rms[a], p.stddev[a], p.max[a]);
     }
-    std::fprintf(f, ",%.3f,%.4f,%.5f,%.5f,%d,%d,%.3f,%d,%d,%d,%d\n", p.meanSolveMs, p.distanceM,
+    std::fprintf(f, ",%.3f,%.4f,%.5f,%.5f,%d,%d,%.3f,%d,%d,%d,%d", p.meanSolveMs, p.distanceM,
                  p.meanAmbiguity, p.maxAmbiguity, p.ambiguous, p.tracked, p.meanTags,
                  p.falsePosed[0], p.falseRaw[0], p.falsePosed[1], p.falseRaw[1]);
+    std::fprintf(f, ",%d,%.4f,%.4f,%d,%d\n", p.withCovariance, p.meanNeesPosition,
+                 p.meanNeesOrientation, p.within95Position, p.within95Orientation);
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok && error != nullptr) *error = fmt::format("{}: write failed", path);
@@ -494,6 +527,25 @@ std::string formatSummary(const Preset& preset, const std::vector<PointSummary>&
         p.rms[0], p.rms[1], p.rms[2], p.rms[7], p.max[7], p.rms[3], p.rms[4], p.rms[5], p.max[6],
         p.flipped, p.meanAmbiguity, p.maxAmbiguity, p.ambiguous, p.tracked, p.meanTags,
         p.meanSolveMs);
+  }
+  return s;
+}
+
+std::string formatCovarianceCheck(const std::vector<PointSummary>& points) {
+  bool any = false;
+  for (const PointSummary& p : points) any = any || p.withCovariance > 0;
+  if (!any) return {};
+  std::string s =
+      "| point | with covariance | position: mean NEES (3 if honest) | inside 95 % | "
+      "orientation: mean NEES | inside 95 % |\n"
+      "|---|---|---|---|---|---|\n";
+  for (const PointSummary& p : points) {
+    if (p.withCovariance == 0) continue;
+    const double n = p.withCovariance;
+    s += fmt::format("| {} {} | {} | {:.2f} | {:.1f} % | {:.2f} | {:.1f} % |\n",
+                     sweepAxisName(p.axis), valueText(p.axis, p.value), p.withCovariance,
+                     p.meanNeesPosition, 100 * p.within95Position / n, p.meanNeesOrientation,
+                     100 * p.within95Orientation / n);
   }
   return s;
 }

@@ -2,6 +2,7 @@
 // A sweep's results: per-sample errors, the CSV, the summary per sweep point and the target checks.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,11 @@ struct SampleError {
   /// rest. A single camera measures range far less well than direction, so at the frame's
   /// edges, where the line of sight leans ~45 degrees, a range error is nearly as large in x.
   double rangeMm = 0, lateralMm = 0;
+  /// The error weighed by the covariance published with the pose (NaN without one): e^T C^-1 e
+  /// over the position and over the orientation (its rotation vector, camera frame). An honest
+  /// covariance gives 3 on average and leaves 5 % of samples beyond 7.81 (chi-square, 3 dof).
+  double neesPosition = std::numeric_limits<double>::quiet_NaN();
+  double neesOrientation = std::numeric_limits<double>::quiet_NaN();
   /// turned by more than flipAngleDeg (Targets::flipAngleDeg): a board's wrong origin, a
   /// mirrored pose, a tag's other IPPE solution
   bool flipped = false;
@@ -47,6 +53,11 @@ struct PointSummary {
   /// Tags and cubes: TargetObservation::ambiguity over found samples, how many were flagged
   /// kAmbiguous, came from tracking mode, and the mean number of tags used.
   double meanAmbiguity = 0, maxAmbiguity = 0;
+  /// Found, unflipped samples with a covariance, the mean NEES of their position and
+  /// orientation (SampleError), and how many lie inside the 95 % ellipsoid of each.
+  int withCovariance = 0;
+  double meanNeesPosition = 0, meanNeesOrientation = 0;
+  int within95Position = 0, within95Orientation = 0;
   int ambiguous = 0;
   int tracked = 0;
   double meanTags = 0;
@@ -82,6 +93,9 @@ std::string formatSummary(const Preset& preset, const std::vector<PointSummary>&
 /// Markdown table of detection against Sample::viewAngleDeg in 10-degree bins (the last, 90
 /// and more, seen from behind): how steep a view the tracker reaches, whatever mix of pitch,
 /// yaw and screen position made it. Empty when the samples span less than 10 degrees.
+/// Markdown table of the covariance check per point (PointSummary::meanNeesPosition...): empty
+/// when no sample carried a covariance.
+std::string formatCovarianceCheck(const std::vector<PointSummary>& points);
 std::string formatViewAngles(const std::vector<Sample>& samples,
                              const std::vector<SampleResult>& results);
 std::string formatChecks(const std::vector<TargetCheck>& checks);

@@ -335,6 +335,8 @@ SampleResult SampleWorker::run(const Sample& sample) {
     r.orientationWxyz[1] = q.x();
     r.orientationWxyz[2] = q.y();
     r.orientationWxyz[3] = q.z();
+    r.covarianceValid = obs.covarianceValid;
+    std::copy(obs.covariance.begin(), obs.covariance.end(), r.covariance);
   }
   return r;
 }

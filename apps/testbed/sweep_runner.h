@@ -42,6 +42,9 @@ struct SampleResult {
   /// Tags and cubes: TargetObservation::ambiguity and the tags whose corners were used.
   double ambiguity = 0;
   uint32_t tagCount = 0;
+  /// The covariance published with the pose (TargetObservation::covariance), if any.
+  bool covarianceValid = false;
+  double covariance[36] = {};
   /// kEmpty frames: posed detections (what a daemon configured for every id would publish) and
   /// libapriltag's accepted detections, per Preset::falseFamilies entry.
   uint32_t falsePosed[4] = {0, 0, 0, 0};

@@ -75,6 +75,37 @@ TEST(SweepReportTest, PositionErrorSplitsAlongAndAcrossTheLineOfSight) {
   EXPECT_NEAR(points[0].rms[9], 0.5, 1e-9);
 }
 
+TEST(SweepReportTest, ErrorIsWeighedByThePublishedCovariance) {
+  const Sample s = sampleAt(0, SweepAxis::kDistance, 0.3);
+  // 2 sigma off in x (sigma 0.1 mm) and 1 sigma in rotation about z (sigma 0.01 rad).
+  SampleResult r = resultOf(s, {0.0002, 0, 0},
+                            Eigen::Quaterniond(Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitZ())));
+  EXPECT_TRUE(std::isnan(sampleError(s, r).neesPosition));  // no covariance, no figure
+  r.covarianceValid = true;
+  for (int i = 0; i < 3; ++i) r.covariance[i * 7] = 1e-8;  // (0.1 mm)^2
+  for (int i = 3; i < 6; ++i) r.covariance[i * 7] = 1e-4;  // (0.01 rad)^2
+  r.covariance[1] = r.covariance[6] = 0.5e-8;              // x, y correlated
+  const auto e = sampleError(s, r);
+  // With x and y correlated (rho 0.5), an error in x alone weighs 4 / (1 - 0.25).
+  EXPECT_NEAR(e.neesPosition, 4.0 / 0.75, 1e-6);
+  EXPECT_NEAR(e.neesOrientation, 1.0, 1e-6);
+  const std::vector<Sample> samples = {s};
+  const auto points = summarise(samples, {r});
+  ASSERT_EQ(points.size(), 1u);
+  EXPECT_EQ(points[0].withCovariance, 1);
+  EXPECT_NEAR(points[0].meanNeesPosition, 4.0 / 0.75, 1e-6);
+  EXPECT_EQ(points[0].within95Position, 1);  // 5.3 < 7.81
+  EXPECT_EQ(points[0].within95Orientation, 1);
+  EXPECT_NE(formatCovarianceCheck(points).find("5.33"), std::string::npos)
+      << formatCovarianceCheck(points);
+  // 3 sigma alone in x is outside the 95 % ellipsoid of three dimensions.
+  r.covariance[1] = r.covariance[6] = 0;
+  r.positionM[0] = s.truth.positionM.x() + 0.0003;
+  const auto outside = summarise(samples, {r});
+  EXPECT_NEAR(outside[0].meanNeesPosition, 9.0, 1e-6);
+  EXPECT_EQ(outside[0].within95Position, 0);
+}
+
 TEST(SweepReportTest, HalfTurnIsFlipped) {
   const Sample s = sampleAt(0, SweepAxis::kRoll, 90);
   const auto e = sampleError(
