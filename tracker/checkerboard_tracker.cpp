@@ -559,6 +559,20 @@ bool CheckerboardTracker::solve(const CameraModel& camera, const Pose* warmStart
   out.pose = pose;
   out.covarianceValid = results[best].covarianceValid;
   out.covariance = results[best].covariance;
+  if ((out.flags & obsflags::kGridRefined) != 0) {
+    // Grid-refined corners are intersections of fitted lines, so their errors are not 2 N
+    // independent numbers but 2 per line (offset and angle) of nx + ny lines. The solver's
+    // covariance scales the residual variance by 1 / (2 N - 6) degrees of freedom; the errors
+    // have 2 (nx + ny) - 6 of them, so the pose moves ~(2 N - 6) / (2 (nx + ny) - 6) times
+    // more, in variance, than it says (4.25 on a 9 x 6 board; the test bed measured ~4.5, see
+    // docs/ACCURACY.md, sixth stop).
+    const double corners = static_cast<double>(targetPoints_.size());
+    const double lines = board_.innerCornersX + board_.innerCornersY;
+    if (2 * lines > 6) {
+      const double inflate = (2 * corners - 6) / (2 * lines - 6);
+      for (double& v : out.covariance) v *= inflate;
+    }
+  }
   out.flags |= obsflags::kFound;
   return true;
 }

@@ -15,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "board_image.h"
+#include "sim_source/sensor_model.h"
 
 namespace edgetrack {
 namespace {
@@ -281,6 +282,52 @@ TEST_F(CheckerboardTrackerTest, ReportsCovariance) {
               sx * 1e3, std::sqrt(o.covariance[7]) * 1e3, sz * 1e3,
               std::sqrt(o.covariance[21]) / kDeg, std::sqrt(o.covariance[28]) / kDeg,
               std::sqrt(o.covariance[35]) / kDeg);
+}
+
+// Consumers fuse poses by their covariance, so it must say how far off a pose is. Under sensor
+// noise (the test bed's realistic sensor: read noise 2 grey levels, a 4000 e- full well, a soft
+// lens), the position error weighed by the published covariance must average ~3, chi-square of
+// three dimensions, and most errors must lie inside its 95 % ellipsoid. Before the covariance
+// counted the grid-refined corners' errors by their lines, the mean was ~14 and 37 % lay inside.
+TEST_F(CheckerboardTrackerTest, CovarianceIsHonestUnderSensorNoise) {
+  CheckerboardOptions options;
+  options.fastCheck = false;  // as the test bed: boards beyond ~0.37 m
+  dut_ = make(options);
+  SensorEffects sensor;
+  sensor.readNoiseSigma = 2.0;
+  sensor.fullWellElectrons = 4000;
+  sensor.defocusSigmaPx = 0.7;
+  SensorModel model;
+  double sum = 0;
+  int inside = 0, n = 0;
+  for (int k = 0; k < 40; ++k) {
+    Pose truth = boardPoseFacing(board_, 0.3 + 0.05 * (k % 5),
+                                 {7.0 * k * kDeg, (k % 7 - 3) * 3 * kDeg, (k % 3 - 1) * 4 * kDeg});
+    truth.positionM += Eigen::Vector3d(0.004 * (k % 4) - 0.006, 0.003 * (k % 3) - 0.003, 0);
+    cv::Mat image = renderBoard(board_, truth, camera_);
+    ASSERT_EQ(model.apply(sensor, 100 + k, image.data, image.cols, image.rows,
+                          static_cast<int>(image.step)),
+              0);
+    dut_->reset();
+    const TargetObservation o = track(image);
+    ASSERT_TRUE(o.found) << k;
+    ASSERT_TRUE(o.covarianceValid) << k;
+    ASSERT_TRUE(o.flags & obsflags::kGridRefined) << k;
+    const Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> c(o.covariance.data());
+    const Eigen::Vector3d d = o.pose.positionM - truth.positionM;
+    const double nees = d.dot(c.topLeftCorner<3, 3>().ldlt().solve(d));
+    sum += nees;
+    inside += nees <= 7.8147 ? 1 : 0;  // chi-square, 3 dof, 95 %
+    ++n;
+  }
+  const double mean = sum / n;
+  std::printf(
+      "[  figures ] position NEES over %d noisy frames: mean %.2f (3 if honest), %d inside "
+      "the 95 %% ellipsoid\n",
+      n, mean, inside);
+  EXPECT_GT(mean, 1.5);  // not so wide as to say nothing
+  EXPECT_LT(mean, 6.0);
+  EXPECT_GE(inside, 32);  // 80 %
 }
 
 TEST_F(CheckerboardTrackerTest, ReportsThePlanarAmbiguity) {
