@@ -532,20 +532,35 @@ std::string formatSummary(const Preset& preset, const std::vector<PointSummary>&
 }
 
 std::string formatCovarianceCheck(const std::vector<PointSummary>& points) {
-  bool any = false;
-  for (const PointSummary& p : points) any = any || p.withCovariance > 0;
-  if (!any) return {};
+  // All points together, then each point with enough samples to say something (sequence presets
+  // have one a point).
+  constexpr int kMinPerPoint = 10;
+  PointSummary all;
+  double neesPosition = 0, neesOrientation = 0;
+  for (const PointSummary& p : points) {
+    all.withCovariance += p.withCovariance;
+    all.within95Position += p.within95Position;
+    all.within95Orientation += p.within95Orientation;
+    neesPosition += p.meanNeesPosition * p.withCovariance;
+    neesOrientation += p.meanNeesOrientation * p.withCovariance;
+  }
+  if (all.withCovariance == 0) return {};
+  all.meanNeesPosition = neesPosition / all.withCovariance;
+  all.meanNeesOrientation = neesOrientation / all.withCovariance;
   std::string s =
       "| point | with covariance | position: mean NEES (3 if honest) | inside 95 % | "
       "orientation: mean NEES | inside 95 % |\n"
       "|---|---|---|---|---|---|\n";
-  for (const PointSummary& p : points) {
-    if (p.withCovariance == 0) continue;
+  const auto row = [&](const std::string& name, const PointSummary& p) {
     const double n = p.withCovariance;
-    s += fmt::format("| {} {} | {} | {:.2f} | {:.1f} % | {:.2f} | {:.1f} % |\n",
-                     sweepAxisName(p.axis), valueText(p.axis, p.value), p.withCovariance,
-                     p.meanNeesPosition, 100 * p.within95Position / n, p.meanNeesOrientation,
-                     100 * p.within95Orientation / n);
+    s += fmt::format("| {} | {} | {:.2f} | {:.1f} % | {:.2f} | {:.1f} % |\n", name,
+                     p.withCovariance, p.meanNeesPosition, 100 * p.within95Position / n,
+                     p.meanNeesOrientation, 100 * p.within95Orientation / n);
+  };
+  row("(all)", all);
+  for (const PointSummary& p : points) {
+    if (p.withCovariance < kMinPerPoint) continue;
+    row(fmt::format("{} {}", sweepAxisName(p.axis), valueText(p.axis, p.value)), p);
   }
   return s;
 }

@@ -93,8 +93,8 @@ std::string formatSummary(const Preset& preset, const std::vector<PointSummary>&
 /// Markdown table of detection against Sample::viewAngleDeg in 10-degree bins (the last, 90
 /// and more, seen from behind): how steep a view the tracker reaches, whatever mix of pitch,
 /// yaw and screen position made it. Empty when the samples span less than 10 degrees.
-/// Markdown table of the covariance check per point (PointSummary::meanNeesPosition...): empty
-/// when no sample carried a covariance.
+/// Markdown table of the covariance check (PointSummary::meanNeesPosition...): all points, then
+/// each with 10 or more samples that carried a covariance; empty when none did.
 std::string formatCovarianceCheck(const std::vector<PointSummary>& points);
 std::string formatViewAngles(const std::vector<Sample>& samples,
                              const std::vector<SampleResult>& results);
