@@ -144,7 +144,11 @@ bool solveCandidates(const CameraModel& camera, const Eigen::Vector3d* points,
     return false;
   }
   out.pose = pose;
-  out.covarianceValid = results[chosen].covarianceValid;
+  // One tag's four corners leave the fit two degrees of freedom, and its edges are fitted so
+  // well that those residuals say nothing of the pose's error: the test bed found errors of up to
+  // 100 times the covariance's sigma on single tags near face-on (docs/ACCURACY.md, sixth stop).
+  // Unknown, then, rather than wrong. Several tags check each other: their covariance held.
+  out.covarianceValid = results[chosen].covarianceValid && count > 4;
   out.covariance = results[chosen].covariance;
   out.flags |= obsflags::kFound;
   return true;

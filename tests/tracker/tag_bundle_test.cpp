@@ -89,6 +89,8 @@ TEST_F(TagBundleTest, CubePoseFromEveryVisibleFace) {
     EXPECT_EQ(obs.kind, TargetKind::kTagBundle);
     EXPECT_EQ(obs.tagCount, c.faces);
     EXPECT_EQ(obs.cornerCount, 4 * c.faces);
+    // Four corners cannot say how wrong their pose is: no covariance from a single face.
+    EXPECT_EQ(obs.covarianceValid, c.faces > 1) << c.faces;
     for (int i = 0; i < obs.tagCount; ++i) {
       EXPECT_GE(obs.tagIds[static_cast<std::size_t>(i)], 10);
       EXPECT_LE(obs.tagIds[static_cast<std::size_t>(i)], 15);
