@@ -162,9 +162,11 @@ class TagTargetBase : public TargetTracker {
 /// normals around `predicted` (pixels, tagCorner order), fitted as lines and intersected.
 /// `searchPx` bounds the search either side of each predicted edge. Allocation-free. Returns
 /// false when an edge is not found clearly (occluded, out of the image, blurred away).
+/// With a `camera` that has lens distortion the edges are fitted in its undistorted image, where
+/// they are straight (a 50 mm tag at 0.25 m in the frame's corner bends by ~0.5 px).
 bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
                       const std::array<Eigen::Vector2d, 4>& predicted, double searchPx,
-                      std::array<Eigen::Vector2d, 4>& refined);
+                      std::array<Eigen::Vector2d, 4>& refined, const CameraModel* camera = nullptr);
 
 /// The corners of a tag whose code has been read, refined by every edge of its cell grid (the
 /// boundaries between cells of different colour, inner ones too, a few samples per cell side)

@@ -395,7 +395,14 @@ bool refineTagGrid(const cv::Mat& gray, const TagFamilyHandle& family, int id,
 
 bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
                       const std::array<Eigen::Vector2d, 4>& predicted, double searchPx,
-                      std::array<Eigen::Vector2d, 4>& refined) {
+                      std::array<Eigen::Vector2d, 4>& refined, const CameraModel* camera) {
+  // Under lens distortion the edges are straight only in the undistorted image: the samples are
+  // fitted there and the corners distorted back.
+  const bool distorted = camera != nullptr && camera->hasDistortion();
+  const auto undistortPixel = [&](const Eigen::Vector2d& p) {
+    const Eigen::Vector2d n = undistortFromPixel(*camera, p);
+    return Eigen::Vector2d(camera->fx * n.x() + camera->cx, camera->fy * n.y() + camera->cy);
+  };
   if (gray.empty() || gray.type() != CV_8UC1) return false;
   const int wab = family.widthAtBorder();
   const Eigen::Vector2d centre = 0.25 * (predicted[0] + predicted[1] + predicted[2] + predicted[3]);
@@ -445,6 +452,11 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
     }
     // Most of the edge must be there: a partly occluded tag goes to full detection.
     if (found < 3 || found * 4 < samples * 3) return false;
+    if (distorted) {
+      for (int i = 0; i < found; ++i) {
+        pts[static_cast<std::size_t>(i)] = undistortPixel(pts[static_cast<std::size_t>(i)]);
+      }
+    }
     if (!fitLine(pts.data(), found, lines[static_cast<std::size_t>(k)])) return false;
   }
   for (int k = 0; k < 4; ++k) {
@@ -452,6 +464,11 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
     if (!intersect(lines[static_cast<std::size_t>((k + 3) & 3)], lines[static_cast<std::size_t>(k)],
                    refined[static_cast<std::size_t>(k)])) {
       return false;
+    }
+    if (distorted) {
+      Eigen::Vector2d& c = refined[static_cast<std::size_t>(k)];
+      c = distortToPixel(*camera,
+                         {(c.x() - camera->cx) / camera->fx, (c.y() - camera->cy) / camera->fy});
     }
     if (!((refined[static_cast<std::size_t>(k)] - predicted[static_cast<std::size_t>(k)]).norm() <=
           2 * searchPx + 2)) {
@@ -524,7 +541,7 @@ bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
   const double searchPx = 0.8 * cellPx;
   if (nearImageBorder(seed, gray.cols, gray.rows, options.borderMarginPx + searchPx + 4))
     return false;
-  if (!refineTagCorners(gray, family, seed, searchPx, refined)) return false;
+  if (!refineTagCorners(gray, family, seed, searchPx, refined, &camera)) return false;
   if (nearImageBorder(refined, gray.cols, gray.rows, options.borderMarginPx)) return false;
   const int wrong =
       tagCodeMismatches(gray, family, id, refined, options.minWhiteBlackDiff + kMinCodeContrast);

@@ -108,6 +108,51 @@ TEST_P(AprilTagRenderedTest, GridCornersAreExactAcrossTheFrame) {
   EXPECT_LE(e.gridRms, e.outerRms * 1.25);
 }
 
+// A near tag is large (50 mm at 0.25 m: ~190 px), and at the frame's corners the lens bends its
+// edges by tenths of a pixel: the outer edges must be fitted where they are straight, in the
+// camera's undistorted image. Without the camera (pixels, as until 2026-12-12) the distorted
+// case's corners are several times worse.
+TEST_P(AprilTagRenderedTest, NearTagEdgesAreFittedWhereTheyAreStraight) {
+  std::array<Eigen::Vector3d, 4> pts;
+  for (int k = 0; k < 4; ++k) pts[static_cast<std::size_t>(k)] = tagCorner(k, kSizeM);
+  double withCamera2 = 0, inPixels2 = 0;
+  int n = 0;
+  for (const auto& [u, v] : std::vector<std::array<double, 2>>{
+           {190, 190}, {1730, 190}, {190, 890}, {1730, 890}, {960.5, 540.25}}) {
+    const Eigen::Vector2d ray = undistortFromPixelForTest(u, v);
+    Pose pose;
+    pose.orientation = orientationFromRollPitchYaw({0.1, 0, 0});
+    pose.positionM = 0.25 * Eigen::Vector3d(ray.x(), ray.y(), 1.0);
+    Scene scene;
+    scene.count = 1;
+    scene.targets[0].id = 1;
+    scene.targets[0].kind = PatternKind::kAprilTag;
+    scene.targets[0].tag = {TagFamily::kTag36h11, 0, kSizeM, 0.075};
+    scene.targets[0].pose = pose;
+    ASSERT_EQ(renderer_->render(scene, PixelFormat::kGray8, image_.data, camera_.width), 0);
+    std::array<Eigen::Vector2d, 4> truth;
+    ASSERT_TRUE(projectTagCorners(camera_, pose, pts, truth));
+    std::array<Eigen::Vector2d, 4> seed = truth;
+    for (Eigen::Vector2d& c : seed) c += Eigen::Vector2d(0.3, -0.2);
+    std::array<Eigen::Vector2d, 4> straight, pixels;
+    ASSERT_TRUE(refineTagCorners(image_, *family_, seed, 4.0, straight, &camera_)) << u << " " << v;
+    ASSERT_TRUE(refineTagCorners(image_, *family_, seed, 4.0, pixels)) << u << " " << v;
+    for (std::size_t k = 0; k < 4; ++k) {
+      withCamera2 += (straight[k] - truth[k]).squaredNorm();
+      inPixels2 += (pixels[k] - truth[k]).squaredNorm();
+    }
+    n += 4;
+  }
+  const double withCamera = std::sqrt(withCamera2 / n), inPixels = std::sqrt(inPixels2 / n);
+  std::printf(
+      "figures: %s, 50 mm at 0.25 m: corner RMS fitted undistorted %.4f px, in pixels %.4f px\n",
+      GetParam() ? "distorted" : "pinhole", withCamera, inPixels);
+  EXPECT_LT(withCamera, 0.02);
+  if (GetParam()) {
+    EXPECT_GT(inPixels, 3 * withCamera);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Lens, AprilTagRenderedTest, ::testing::Values(false, true),
                          [](const ::testing::TestParamInfo<bool>& p) {
                            return p.param ? std::string("Distorted") : std::string("Pinhole");
