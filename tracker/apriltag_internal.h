@@ -158,6 +158,13 @@ class TagTargetBase : public TargetTracker {
   bool frameBegun_ = false;
 };
 
+/// The covariance of a tag's four refined corners (px^2, rows x0 y0 x1 y1 ...), from the scatter
+/// of the edge samples about the four fitted lines; valid only when they came from those lines.
+struct TagCornerCovariance {
+  bool valid = false;
+  Eigen::Matrix<double, 8, 8> c = Eigen::Matrix<double, 8, 8>::Zero();
+};
+
 /// Tracking-mode refinement of one tag: the four outer edges of the square searched along their
 /// normals around `predicted` (pixels, tagCorner order), fitted as lines and intersected.
 /// `searchPx` bounds the search either side of each predicted edge. Allocation-free. Returns
@@ -166,7 +173,8 @@ class TagTargetBase : public TargetTracker {
 /// they are straight (a 50 mm tag at 0.25 m in the frame's corner bends by ~0.5 px).
 bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
                       const std::array<Eigen::Vector2d, 4>& predicted, double searchPx,
-                      std::array<Eigen::Vector2d, 4>& refined, const CameraModel* camera = nullptr);
+                      std::array<Eigen::Vector2d, 4>& refined, const CameraModel* camera = nullptr,
+                      TagCornerCovariance* covariance = nullptr);
 
 /// The corners of a tag whose code has been read, refined by every edge of its cell grid (the
 /// boundaries between cells of different colour, inner ones too, a few samples per cell side)
@@ -186,11 +194,14 @@ int tagCodeMismatches(const cv::Mat& gray, const TagFamilyHandle& family, int id
 
 /// refineTagCorners() from `seed` with a search of 0.8 cell, then the code of `id` checked
 /// (at most maxHamming cells wrong) and the border margin kept: how tracking mode measures a
-/// tag, and how libapriltag's own corners (~0.3 px off at decimate 2) are polished.
+/// tag, and how libapriltag's own corners (~0.3 px off at decimate 2) are polished. With
+/// `covariance`, the corners' covariance when they came from the four edges (not on small tags,
+/// whose corners come from the cell grid).
 bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
                         const TagFamilyHandle& family, int id,
                         const std::array<Eigen::Vector2d, 4>& seed, const AprilTagOptions& options,
-                        std::array<Eigen::Vector2d, 4>& refined);
+                        std::array<Eigen::Vector2d, 4>& refined,
+                        TagCornerCovariance* covariance = nullptr);
 
 /// One corner of `predicted` is within `marginPx` of the border (or outside the image).
 bool nearImageBorder(const std::array<Eigen::Vector2d, 4>& corners, int width, int height,

@@ -2,6 +2,8 @@
 // Pose from tag corners: candidates refined by LM, the planar ambiguity resolved and measured.
 #include "tracker/apriltag_pose.h"
 
+#include <Eigen/Dense>
+
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -174,6 +176,45 @@ bool solveSquarePose(const CameraModel& camera, const std::array<Eigen::Vector2d
   std::array<Eigen::Vector2d, 4> scratch;
   return solveCandidates(camera, points.data(), corners.data(), 4, candidates, n, prior, options,
                          scratch.data(), out);
+}
+
+bool squarePoseCovariance(const CameraModel& camera, const Pose& pose,
+                          const std::array<Eigen::Vector3d, 4>& points,
+                          const Eigen::Matrix<double, 8, 8>& cornerCovariance,
+                          std::array<double, 36>& covariance) {
+  // d(corner pixels) / d(x, y, z, rx, ry, rz), central differences; R' = Exp(r) R as published.
+  constexpr double kStep = 1e-6;  // m, rad
+  Eigen::Matrix<double, 8, 6> j;
+  for (int k = 0; k < 6; ++k) {
+    std::array<Eigen::Vector2d, 4> plus, minus;
+    for (int sign = -1; sign <= 1; sign += 2) {
+      Pose moved = pose;
+      if (k < 3) {
+        moved.positionM[k] += sign * kStep;
+      } else {
+        moved.orientation =
+            Eigen::Quaterniond(Eigen::AngleAxisd(sign * kStep, Eigen::Vector3d::Unit(k - 3))) *
+            pose.orientation;
+      }
+      if (!projectPoints(camera, moved, points.data(), 4, (sign > 0 ? plus : minus).data()))
+        return false;
+    }
+    for (int i = 0; i < 4; ++i) {
+      j.block<2, 1>(2 * i, k) =
+          (plus[static_cast<std::size_t>(i)] - minus[static_cast<std::size_t>(i)]) / (2 * kStep);
+    }
+  }
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(j.transpose() * j);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
+  // The least-squares pose moves by (J^T J)^-1 J^T dc for a corner error dc.
+  const Eigen::Matrix<double, 6, 8> a = ldlt.solve(j.transpose());
+  Eigen::Matrix<double, 6, 6> c = a * cornerCovariance * a.transpose();
+  c = (0.5 * (c + c.transpose())).eval();
+  if (!c.allFinite()) return false;
+  for (int r = 0; r < 6; ++r) {
+    for (int q = 0; q < 6; ++q) covariance[static_cast<std::size_t>(r * 6 + q)] = c(r, q);
+  }
+  return true;
 }
 
 }  // namespace edgetrack

@@ -48,4 +48,13 @@ bool solveSquarePose(const CameraModel& camera, const std::array<Eigen::Vector2d
                      const AprilTagOptions& options, const Pose* warm, const Pose* prior,
                      TargetObservation& out);
 
+/// The covariance of a tag's pose (TargetObservation::covariance's layout: translation in m, then
+/// the rotation vector in rad, camera frame) from its four corners' covariance (px^2, 8 x 8, x0 y0
+/// x1 y1 ...): the least-squares pose's sensitivity to the corners, through the distortion,
+/// applied to it. False when the geometry is degenerate. Allocation-free.
+bool squarePoseCovariance(const CameraModel& camera, const Pose& pose,
+                          const std::array<Eigen::Vector3d, 4>& points,
+                          const Eigen::Matrix<double, 8, 8>& cornerCovariance,
+                          std::array<double, 36>& covariance);
+
 }  // namespace edgetrack

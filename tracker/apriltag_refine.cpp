@@ -23,8 +23,18 @@ struct Line {
   double offset = 0;       // normal . p = offset on the line
 };
 
+// How well a fitted line is known: the samples' variance about it (px^2, n - 2 degrees of
+// freedom), how many were kept, their mean and their spread along the line (sum of t^2 about
+// the mean). The offset at the mean is then known to var / used, the angle to var / spread.
+struct LineFit {
+  double var = 0;
+  int used = 0;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  double spread = 0;
+};
+
 // Total least squares through pts[0..n), then once more without the points far off the first fit.
-bool fitLine(const Eigen::Vector2d* pts, int n, Line& line) {
+bool fitLine(const Eigen::Vector2d* pts, int n, Line& line, LineFit* fit = nullptr) {
   std::array<uint8_t, kMaxEdgeSamples> keep{};
   keep.fill(1);
   int used = n;
@@ -44,6 +54,12 @@ bool fitLine(const Eigen::Vector2d* pts, int n, Line& line) {
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
     line.normal = es.eigenvectors().col(0);  // smallest eigenvalue: across the line
     line.offset = line.normal.dot(mean);
+    if (fit != nullptr) {
+      fit->used = used;
+      fit->mean = mean;
+      fit->var = used > 2 ? std::max(0.0, es.eigenvalues()(0)) / (used - 2) : 0;
+      fit->spread = std::max(0.0, es.eigenvalues()(1));
+    }
     if (pass == 1) break;
     // Drop samples caught by clutter or the code bits: more than 0.5 px or 3 sigma off.
     double sum2 = 0;
@@ -395,7 +411,9 @@ bool refineTagGrid(const cv::Mat& gray, const TagFamilyHandle& family, int id,
 
 bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
                       const std::array<Eigen::Vector2d, 4>& predicted, double searchPx,
-                      std::array<Eigen::Vector2d, 4>& refined, const CameraModel* camera) {
+                      std::array<Eigen::Vector2d, 4>& refined, const CameraModel* camera,
+                      TagCornerCovariance* covariance) {
+  if (covariance != nullptr) covariance->valid = false;
   // Under lens distortion the edges are straight only in the undistorted image: the samples are
   // fitted there and the corners distorted back.
   const bool distorted = camera != nullptr && camera->hasDistortion();
@@ -409,6 +427,7 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
   // Normal families: black inside the square, white outside; reversed: the other way round.
   const double polarity = family.reversedBorder() ? -1.0 : 1.0;
   std::array<Line, 4> lines{};
+  std::array<LineFit, 4> fits{};
   for (int k = 0; k < 4; ++k) {
     const Eigen::Vector2d a = predicted[static_cast<std::size_t>(k)];
     const Eigen::Vector2d b = predicted[static_cast<std::size_t>((k + 1) & 3)];
@@ -457,23 +476,66 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
         pts[static_cast<std::size_t>(i)] = undistortPixel(pts[static_cast<std::size_t>(i)]);
       }
     }
-    if (!fitLine(pts.data(), found, lines[static_cast<std::size_t>(k)])) return false;
-  }
-  for (int k = 0; k < 4; ++k) {
-    // Corner k closes edge k-1 (from corner k-1) and opens edge k.
-    if (!intersect(lines[static_cast<std::size_t>((k + 3) & 3)], lines[static_cast<std::size_t>(k)],
-                   refined[static_cast<std::size_t>(k)])) {
+    if (!fitLine(pts.data(), found, lines[static_cast<std::size_t>(k)],
+                 &fits[static_cast<std::size_t>(k)])) {
       return false;
     }
-    if (distorted) {
-      Eigen::Vector2d& c = refined[static_cast<std::size_t>(k)];
-      c = distortToPixel(*camera,
-                         {(c.x() - camera->cx) / camera->fx, (c.y() - camera->cy) / camera->fy});
+  }
+  // Corner k closes edge k-1 (from corner k-1) and opens edge k.
+  const auto intersections = [](const std::array<Line, 4>& l, std::array<Eigen::Vector2d, 4>& c) {
+    for (int k = 0; k < 4; ++k) {
+      if (!intersect(l[static_cast<std::size_t>((k + 3) & 3)], l[static_cast<std::size_t>(k)],
+                     c[static_cast<std::size_t>(k)])) {
+        return false;
+      }
     }
+    return true;
+  };
+  const auto toImage = [&](const Eigen::Vector2d& c) {
+    return distorted ? distortToPixel(*camera, {(c.x() - camera->cx) / camera->fx,
+                                                (c.y() - camera->cy) / camera->fy})
+                     : c;
+  };
+  std::array<Eigen::Vector2d, 4> straight;  // where the lines meet, undistorted
+  if (!intersections(lines, straight)) return false;
+  for (int k = 0; k < 4; ++k) {
+    refined[static_cast<std::size_t>(k)] = toImage(straight[static_cast<std::size_t>(k)]);
     if (!((refined[static_cast<std::size_t>(k)] - predicted[static_cast<std::size_t>(k)]).norm() <=
           2 * searchPx + 2)) {
       return false;
     }
+  }
+  if (covariance != nullptr) {
+    // The corners' covariance from the four lines': each line's offset at its samples' mean
+    // (var / used) and its angle about that mean (var / spread), independent, carried into the
+    // corners in the image by the intersections and the distortion (a small step of each).
+    Eigen::Matrix<double, 8, 8> jacobian;
+    Eigen::Matrix<double, 8, 1> variances;
+    for (int k = 0; k < 4; ++k) {
+      const LineFit& f = fits[static_cast<std::size_t>(k)];
+      if (!(f.used > 2 && f.spread > 0)) return true;  // no covariance; the corners stand
+      for (int param = 0; param < 2; ++param) {
+        constexpr double kStep = 1e-4;  // px, or rad
+        std::array<Line, 4> moved = lines;
+        Line& m = moved[static_cast<std::size_t>(k)];
+        if (param == 0) {
+          m.offset += kStep;
+        } else {
+          m.normal = Eigen::Rotation2Dd(kStep) * m.normal;
+          m.offset = m.normal.dot(f.mean);
+        }
+        std::array<Eigen::Vector2d, 4> c;
+        if (!intersections(moved, c)) return true;
+        for (int i = 0; i < 4; ++i) {
+          jacobian.block<2, 1>(2 * i, 2 * k + param) =
+              (toImage(c[static_cast<std::size_t>(i)]) - refined[static_cast<std::size_t>(i)]) /
+              kStep;
+        }
+        variances(2 * k + param) = param == 0 ? f.var / f.used : f.var / f.spread;
+      }
+    }
+    covariance->c = jacobian * variances.asDiagonal() * jacobian.transpose();
+    covariance->valid = covariance->c.allFinite();
   }
   return true;
 }
@@ -535,13 +597,14 @@ int tagCodeMismatches(const cv::Mat& gray, const TagFamilyHandle& family, int id
 bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
                         const TagFamilyHandle& family, int id,
                         const std::array<Eigen::Vector2d, 4>& seed, const AprilTagOptions& options,
-                        std::array<Eigen::Vector2d, 4>& refined) {
+                        std::array<Eigen::Vector2d, 4>& refined, TagCornerCovariance* covariance) {
+  if (covariance != nullptr) covariance->valid = false;
   const double cellPx = tagCellPx(seed, family.widthAtBorder());
   if (!(cellPx >= 1.5)) return false;
   const double searchPx = 0.8 * cellPx;
   if (nearImageBorder(seed, gray.cols, gray.rows, options.borderMarginPx + searchPx + 4))
     return false;
-  if (!refineTagCorners(gray, family, seed, searchPx, refined, &camera)) return false;
+  if (!refineTagCorners(gray, family, seed, searchPx, refined, &camera, covariance)) return false;
   if (nearImageBorder(refined, gray.cols, gray.rows, options.borderMarginPx)) return false;
   const int wrong =
       tagCodeMismatches(gray, family, id, refined, options.minWhiteBlackDiff + kMinCodeContrast);
@@ -551,7 +614,13 @@ bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
   // error under the realistic camera went from 0.9 to 0.5 mm). On larger cells the outer edges
   // are already good to a few thousandths of a pixel, and the inner edges of a tilted tag agreed
   // with them only to ~0.01 px on rendered cubes, which cost up to 0.4 degree: not worth it.
-  if (cellPx < kGridMaxCellPx) refineTagGrid(gray, family, id, camera, refined);
+  if (cellPx < kGridMaxCellPx) {
+    refineTagGrid(gray, family, id, camera, refined);
+    // Either the grid's corners, which are not the four lines', or short edges of a small tag,
+    // whose pose the planar ambiguity dominates: the test bed found that covariance off by
+    // tens of sigma (docs/ACCURACY.md, sixth stop). Unknown, then.
+    if (covariance != nullptr) covariance->valid = false;
+  }
   return true;
 }
 

@@ -28,7 +28,7 @@ class AprilTagTracker final : public TagTargetBase {
   bool acquire(const cv::Mat& gray, const CameraModel& camera,
                std::chrono::steady_clock::time_point deadline, TargetObservation& out) override;
   bool finish(const CameraModel& camera, const std::array<Eigen::Vector2d, 4>& corners,
-              const Pose* warm, TargetObservation& out);
+              const Pose* warm, const TagCornerCovariance* covariance, TargetObservation& out);
 
   int tagId_;
   double sizeM_;
@@ -41,9 +41,12 @@ bool AprilTagTracker::track(const cv::Mat& gray, const CameraModel& camera,
   std::array<Eigen::Vector2d, 4> corners;
   if (!projectTagCorners(camera, predicted, points_, corners)) return false;
   std::array<Eigen::Vector2d, 4> refined;
-  if (!refineAndVerifyTag(gray, camera, *impl_.family, tagId_, corners, impl_.options, refined))
+  TagCornerCovariance covariance;
+  if (!refineAndVerifyTag(gray, camera, *impl_.family, tagId_, corners, impl_.options, refined,
+                          &covariance)) {
     return false;
-  return finish(camera, refined, &predicted, out);
+  }
+  return finish(camera, refined, &predicted, &covariance, out);
 }
 
 bool AprilTagTracker::acquire(const cv::Mat& gray, const CameraModel& camera,
@@ -51,33 +54,43 @@ bool AprilTagTracker::acquire(const cv::Mat& gray, const CameraModel& camera,
                               TargetObservation& out) {
   const DetectionResult r = impl_.request(gray, deadline, true);
   std::array<Eigen::Vector2d, 4> refined;
+  TagCornerCovariance covariance;
   if (r.fresh != nullptr) {
     const TagDetection* d = r.fresh->find(tagId_);
     if (d == nullptr) return false;
     // libapriltag's corners are good to ~0.3 px at decimate 2; its edges refined here are good
     // to a few hundredths. Where that fails the detector's own corners stand.
-    const bool polished =
-        refineAndVerifyTag(gray, camera, *impl_.family, tagId_, d->corners, impl_.options, refined);
-    return finish(camera, polished ? refined : d->corners, nullptr, out);
+    const bool polished = refineAndVerifyTag(gray, camera, *impl_.family, tagId_, d->corners,
+                                             impl_.options, refined, &covariance);
+    return finish(camera, polished ? refined : d->corners, nullptr,
+                  polished ? &covariance : nullptr, out);
   }
   out.flags |= obsflags::kSearchPending;
   // A late detection from a frame or two ago: refine it here like a prediction.
   const TagDetection* d = r.stale != nullptr ? r.stale->find(tagId_) : nullptr;
   if (d == nullptr) return false;
-  if (!refineAndVerifyTag(gray, camera, *impl_.family, tagId_, d->corners, impl_.options, refined))
+  if (!refineAndVerifyTag(gray, camera, *impl_.family, tagId_, d->corners, impl_.options, refined,
+                          &covariance)) {
     return false;
-  if (!finish(camera, refined, nullptr, out)) return false;
+  }
+  if (!finish(camera, refined, nullptr, &covariance, out)) return false;
   out.flags &= ~obsflags::kSearchPending;  // found after all, from the late result
   return true;
 }
 
 bool AprilTagTracker::finish(const CameraModel& camera,
                              const std::array<Eigen::Vector2d, 4>& corners, const Pose* warm,
-                             TargetObservation& out) {
+                             const TagCornerCovariance* covariance, TargetObservation& out) {
   const Pose* prior = priorAge_ <= kMaxPriorAge ? &lastPose_ : nullptr;
   if (warm != nullptr) prior = warm;
   if (!solveSquarePose(camera, corners, points_, sizeM_, impl_.options, warm, prior, out))
     return false;
+  // Four corners cannot tell their own error (solveCandidates leaves the covariance unknown); the
+  // four edges' fits can, when the corners came from them.
+  if (covariance != nullptr && covariance->valid) {
+    out.covarianceValid =
+        squarePoseCovariance(camera, out.pose, points_, covariance->c, out.covariance);
+  }
   out.tagCount = 1;
   out.tagIds[0] = static_cast<int16_t>(tagId_);
   return true;

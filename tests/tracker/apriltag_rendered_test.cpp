@@ -5,10 +5,12 @@
 #include <numbers>
 
 #include <gtest/gtest.h>
+#include <Eigen/Dense>
 #include <opencv2/core.hpp>
 
 #include "common/tag_layout.h"
 #include "sim_source/renderer.h"
+#include "sim_source/sensor_model.h"
 #include "tracker/apriltag_family.h"
 #include "tracker/apriltag_internal.h"
 #include "tracker/apriltag_pose.h"
@@ -151,6 +153,64 @@ TEST_P(AprilTagRenderedTest, NearTagEdgesAreFittedWhereTheyAreStraight) {
   if (GetParam()) {
     EXPECT_GT(inPixels, 3 * withCamera);
   }
+}
+
+// A single tag's pose covariance, from its four edge fits: under sensor noise the position error
+// weighed by it must average ~3 (chi-square, 3 dof) with most errors inside its 95 % ellipsoid.
+// Before, a single tag's covariance came from the pose fit's two residual degrees of freedom and
+// ran to errors of ~100 sigma on near tags.
+TEST_P(AprilTagRenderedTest, NearTagCovarianceIsHonestUnderSensorNoise) {
+  std::array<Eigen::Vector3d, 4> pts;
+  for (int k = 0; k < 4; ++k) pts[static_cast<std::size_t>(k)] = tagCorner(k, kSizeM);
+  SensorEffects sensor;
+  sensor.readNoiseSigma = 2.0;
+  sensor.fullWellElectrons = 4000;
+  sensor.defocusSigmaPx = 0.7;
+  SensorModel model;
+  AprilTagOptions options;
+  double sum = 0;
+  int inside = 0, n = 0;
+  for (int k = 0; k < 30; ++k) {
+    const Eigen::Vector2d ray = undistortFromPixelForTest(300 + 45.0 * k, 250 + 19.0 * k);
+    Pose truth;
+    truth.orientation = orientationFromRollPitchYaw({0.3 * k, 0.2 * std::sin(k), 0.25});
+    truth.positionM = (0.25 + 0.005 * k) * Eigen::Vector3d(ray.x(), ray.y(), 1.0);
+    Scene scene;
+    scene.count = 1;
+    scene.targets[0].id = 1;
+    scene.targets[0].kind = PatternKind::kAprilTag;
+    scene.targets[0].tag = {TagFamily::kTag36h11, 0, kSizeM, 0.075};
+    scene.targets[0].pose = truth;
+    ASSERT_EQ(renderer_->render(scene, PixelFormat::kGray8, image_.data, camera_.width), 0);
+    ASSERT_EQ(
+        model.apply(sensor, 50 + k, image_.data, camera_.width, camera_.height, camera_.width), 0);
+    std::array<Eigen::Vector2d, 4> truthCorners;
+    ASSERT_TRUE(projectTagCorners(camera_, truth, pts, truthCorners));
+    std::array<Eigen::Vector2d, 4> seed = truthCorners;
+    for (Eigen::Vector2d& c : seed) c += Eigen::Vector2d(0.3, -0.2);
+    std::array<Eigen::Vector2d, 4> corners;
+    TagCornerCovariance cornerCovariance;
+    ASSERT_TRUE(
+        refineTagCorners(image_, *family_, seed, 4.0, corners, &camera_, &cornerCovariance));
+    ASSERT_TRUE(cornerCovariance.valid);
+    TargetObservation o;
+    ASSERT_TRUE(solveSquarePose(camera_, corners, pts, kSizeM, options, nullptr, nullptr, o));
+    std::array<double, 36> c{};
+    ASSERT_TRUE(squarePoseCovariance(camera_, o.pose, pts, cornerCovariance.c, c));
+    const Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> cov(c.data());
+    const Eigen::Vector3d d = o.pose.positionM - truth.positionM;
+    const double nees = d.dot(cov.topLeftCorner<3, 3>().ldlt().solve(d));
+    sum += nees;
+    inside += nees <= 7.8147 ? 1 : 0;
+    ++n;
+  }
+  std::printf(
+      "figures: %s, near tags under noise: position NEES mean %.2f (3 if honest), %d of %d "
+      "inside the 95 %% ellipsoid\n",
+      GetParam() ? "distorted" : "pinhole", sum / n, inside, n);
+  EXPECT_GT(sum / n, 1.0);
+  EXPECT_LT(sum / n, 6.0);
+  EXPECT_GE(inside, 23);  // ~75 %
 }
 
 INSTANTIATE_TEST_SUITE_P(Lens, AprilTagRenderedTest, ::testing::Values(false, true),
