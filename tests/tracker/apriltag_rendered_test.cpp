@@ -52,13 +52,7 @@ class AprilTagRenderedTest : public ::testing::TestWithParam<bool> {
       Pose pose;
       pose.orientation = orientationFromRollPitchYaw({0.1, 0, 0});
       pose.positionM = Eigen::Vector3d(ray.x(), ray.y(), 1.0);
-      Scene scene;
-      scene.count = 1;
-      scene.targets[0].id = 1;
-      scene.targets[0].kind = PatternKind::kAprilTag;
-      scene.targets[0].tag = {TagFamily::kTag36h11, 0, kSizeM, 0.075};
-      scene.targets[0].pose = pose;
-      EXPECT_EQ(renderer_->render(scene, PixelFormat::kGray8, image_.data, camera_.width), 0);
+      EXPECT_TRUE(renderTag(pose));
       std::array<Eigen::Vector2d, 4> truth;
       EXPECT_TRUE(projectTagCorners(camera_, pose, pts, truth));
       std::array<Eigen::Vector2d, 4> seed = truth;
@@ -84,6 +78,17 @@ class AprilTagRenderedTest : public ::testing::TestWithParam<bool> {
       e.gridRms = std::sqrt(grid2 / (4 * e.tags));
     }
     return e;
+  }
+
+  // Renders the 50 mm tag36h11 tag 0 at `pose` into image_; false if the renderer failed.
+  bool renderTag(const Pose& pose) {
+    Scene scene;
+    scene.count = 1;
+    scene.targets[0].id = 1;
+    scene.targets[0].kind = PatternKind::kAprilTag;
+    scene.targets[0].tag = {TagFamily::kTag36h11, 0, kSizeM, 0.075};
+    scene.targets[0].pose = pose;
+    return renderer_->render(scene, PixelFormat::kGray8, image_.data, camera_.width) == 0;
   }
 
   Eigen::Vector2d undistortFromPixelForTest(double u, double v) const {
@@ -125,13 +130,7 @@ TEST_P(AprilTagRenderedTest, NearTagEdgesAreFittedWhereTheyAreStraight) {
     Pose pose;
     pose.orientation = orientationFromRollPitchYaw({0.1, 0, 0});
     pose.positionM = 0.25 * Eigen::Vector3d(ray.x(), ray.y(), 1.0);
-    Scene scene;
-    scene.count = 1;
-    scene.targets[0].id = 1;
-    scene.targets[0].kind = PatternKind::kAprilTag;
-    scene.targets[0].tag = {TagFamily::kTag36h11, 0, kSizeM, 0.075};
-    scene.targets[0].pose = pose;
-    ASSERT_EQ(renderer_->render(scene, PixelFormat::kGray8, image_.data, camera_.width), 0);
+    ASSERT_TRUE(renderTag(pose));
     std::array<Eigen::Vector2d, 4> truth;
     ASSERT_TRUE(projectTagCorners(camera_, pose, pts, truth));
     std::array<Eigen::Vector2d, 4> seed = truth;
@@ -175,13 +174,7 @@ TEST_P(AprilTagRenderedTest, NearTagCovarianceIsHonestUnderSensorNoise) {
     Pose truth;
     truth.orientation = orientationFromRollPitchYaw({0.3 * k, 0.2 * std::sin(k), 0.25});
     truth.positionM = (0.25 + 0.005 * k) * Eigen::Vector3d(ray.x(), ray.y(), 1.0);
-    Scene scene;
-    scene.count = 1;
-    scene.targets[0].id = 1;
-    scene.targets[0].kind = PatternKind::kAprilTag;
-    scene.targets[0].tag = {TagFamily::kTag36h11, 0, kSizeM, 0.075};
-    scene.targets[0].pose = truth;
-    ASSERT_EQ(renderer_->render(scene, PixelFormat::kGray8, image_.data, camera_.width), 0);
+    ASSERT_TRUE(renderTag(truth));
     ASSERT_EQ(
         model.apply(sensor, 50 + k, image_.data, camera_.width, camera_.height, camera_.width), 0);
     std::array<Eigen::Vector2d, 4> truthCorners;
