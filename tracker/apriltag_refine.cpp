@@ -164,17 +164,8 @@ bool refineTagGrid(const cv::Mat& gray, const TagFamilyHandle& family, int id,
   if (gray.empty() || gray.type() != CV_8UC1 || id < 0 || id >= family.idCount()) return false;
   // The grid is a homography of the undistorted (pinhole) image: fit there, sample the image
   // through the lens model.
-  const bool distorted = camera.hasDistortion();
-  const auto toPinhole = [&](const Eigen::Vector2d& p) -> Eigen::Vector2d {
-    if (!distorted) return p;
-    const Eigen::Vector2d n = undistortFromPixel(camera, p);
-    return {camera.fx * n.x() + camera.cx, camera.fy * n.y() + camera.cy};
-  };
-  const auto toImage = [&](const Eigen::Vector2d& u) -> Eigen::Vector2d {
-    if (!distorted) return u;
-    return distortToPixel(camera,
-                          {(u.x() - camera.cx) / camera.fx, (u.y() - camera.cy) / camera.fy});
-  };
+  const auto toPinhole = [&](const Eigen::Vector2d& p) { return pinholePixel(camera, p); };
+  const auto toImage = [&](const Eigen::Vector2d& u) { return lensPixel(camera, u); };
   std::array<Eigen::Vector2d, 4> pinhole;
   for (std::size_t k = 0; k < 4; ++k) pinhole[k] = toPinhole(corners[k]);
   Eigen::Matrix3d h;
@@ -417,10 +408,6 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
   // Under lens distortion the edges are straight only in the undistorted image: the samples are
   // fitted there and the corners distorted back.
   const bool distorted = camera != nullptr && camera->hasDistortion();
-  const auto undistortPixel = [&](const Eigen::Vector2d& p) {
-    const Eigen::Vector2d n = undistortFromPixel(*camera, p);
-    return Eigen::Vector2d(camera->fx * n.x() + camera->cx, camera->fy * n.y() + camera->cy);
-  };
   if (gray.empty() || gray.type() != CV_8UC1) return false;
   const int wab = family.widthAtBorder();
   const Eigen::Vector2d centre = 0.25 * (predicted[0] + predicted[1] + predicted[2] + predicted[3]);
@@ -473,7 +460,7 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
     if (found < 3 || found * 4 < samples * 3) return false;
     if (distorted) {
       for (int i = 0; i < found; ++i) {
-        pts[static_cast<std::size_t>(i)] = undistortPixel(pts[static_cast<std::size_t>(i)]);
+        pts[static_cast<std::size_t>(i)] = pinholePixel(*camera, pts[static_cast<std::size_t>(i)]);
       }
     }
     if (!fitLine(pts.data(), found, lines[static_cast<std::size_t>(k)],
@@ -492,9 +479,7 @@ bool refineTagCorners(const cv::Mat& gray, const TagFamilyHandle& family,
     return true;
   };
   const auto toImage = [&](const Eigen::Vector2d& c) {
-    return distorted ? distortToPixel(*camera, {(c.x() - camera->cx) / camera->fx,
-                                                (c.y() - camera->cy) / camera->fy})
-                     : c;
+    return distorted ? lensPixel(*camera, c) : c;
   };
   std::array<Eigen::Vector2d, 4> straight;  // where the lines meet, undistorted
   if (!intersections(lines, straight)) return false;
@@ -604,7 +589,12 @@ bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
   const double searchPx = 0.8 * cellPx;
   if (nearImageBorder(seed, gray.cols, gray.rows, options.borderMarginPx + searchPx + 4))
     return false;
-  if (!refineTagCorners(gray, family, seed, searchPx, refined, &camera, covariance)) return false;
+  // Small tags take their corners from the cell grid (below): no four-edge covariance for them.
+  const bool small = cellPx < kGridMaxCellPx;
+  if (!refineTagCorners(gray, family, seed, searchPx, refined, &camera,
+                        small ? nullptr : covariance)) {
+    return false;
+  }
   if (nearImageBorder(refined, gray.cols, gray.rows, options.borderMarginPx)) return false;
   const int wrong =
       tagCodeMismatches(gray, family, id, refined, options.minWhiteBlackDiff + kMinCodeContrast);
@@ -614,13 +604,10 @@ bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
   // error under the realistic camera went from 0.9 to 0.5 mm). On larger cells the outer edges
   // are already good to a few thousandths of a pixel, and the inner edges of a tilted tag agreed
   // with them only to ~0.01 px on rendered cubes, which cost up to 0.4 degree: not worth it.
-  if (cellPx < kGridMaxCellPx) {
-    refineTagGrid(gray, family, id, camera, refined);
-    // Either the grid's corners, which are not the four lines', or short edges of a small tag,
-    // whose pose the planar ambiguity dominates: the test bed found that covariance off by
-    // tens of sigma (docs/ACCURACY.md, sixth stop). Unknown, then.
-    if (covariance != nullptr) covariance->valid = false;
-  }
+  // On a small tag the corners come from the grid, which are not the four lines', or, where
+  // the grid fails, from short edges whose pose the planar ambiguity dominates: the test bed
+  // found that covariance off by tens of sigma (docs/ACCURACY.md, sixth stop). Unknown, then.
+  if (small) refineTagGrid(gray, family, id, camera, refined);
   return true;
 }
 

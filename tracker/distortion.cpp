@@ -50,4 +50,16 @@ Eigen::Vector2d undistortFromPixel(const CameraModel& c, const Eigen::Vector2d& 
   return {x, y};
 }
 
+Eigen::Vector2d pinholePixel(const CameraModel& camera, const Eigen::Vector2d& pixel) {
+  if (!camera.hasDistortion()) return pixel;
+  const Eigen::Vector2d n = undistortFromPixel(camera, pixel);
+  return {camera.fx * n.x() + camera.cx, camera.fy * n.y() + camera.cy};
+}
+
+Eigen::Vector2d lensPixel(const CameraModel& camera, const Eigen::Vector2d& pinhole) {
+  if (!camera.hasDistortion()) return pinhole;
+  return distortToPixel(
+      camera, {(pinhole.x() - camera.cx) / camera.fx, (pinhole.y() - camera.cy) / camera.fy});
+}
+
 }  // namespace edgetrack

@@ -15,4 +15,11 @@ Eigen::Vector2d distortToPixel(const CameraModel& camera, const Eigen::Vector2d&
 /// of the inverse model), run to convergence rather than OpenCV's default five iterations.
 Eigen::Vector2d undistortFromPixel(const CameraModel& camera, const Eigen::Vector2d& pixel);
 
+/// Pixel -> the same ray's pixel in the camera's undistorted (pinhole) image, where straight
+/// lines stay straight; the identity without distortion.
+Eigen::Vector2d pinholePixel(const CameraModel& camera, const Eigen::Vector2d& pixel);
+
+/// The inverse: a pixel of the undistorted image -> the pixel the lens puts that ray on.
+Eigen::Vector2d lensPixel(const CameraModel& camera, const Eigen::Vector2d& pinhole);
+
 }  // namespace edgetrack

@@ -286,12 +286,11 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
   const bool distorted = camera.hasDistortion();
   // Undistorted pixel coordinates: the pinhole image of the same camera.
   const auto undistortPixel = [&](const cv::Point2d& p) {
-    const Eigen::Vector2d n = undistortFromPixel(camera, {p.x, p.y});
-    return cv::Point2d(camera.fx * n.x() + camera.cx, camera.fy * n.y() + camera.cy);
+    const Eigen::Vector2d u = pinholePixel(camera, {p.x, p.y});
+    return cv::Point2d(u.x(), u.y());
   };
   const auto distortPixel = [&](const cv::Point2d& p) {
-    const Eigen::Vector2d d =
-        distortToPixel(camera, {(p.x - camera.cx) / camera.fx, (p.y - camera.cy) / camera.fy});
+    const Eigen::Vector2d d = lensPixel(camera, {p.x, p.y});
     return cv::Point2d(d.x(), d.y());
   };
 

@@ -61,5 +61,21 @@ TEST(DistortionTest, WithoutDistortionIsThePinhole) {
   EXPECT_NEAR(n.y(), -0.2, 1e-15);
 }
 
+TEST(DistortionTest, PinholeAndLensPixelsAreTheSameRay) {
+  const CameraModel c = distortedCamera();
+  for (const cv::Point3d& r : sampleRays()) {
+    const Eigen::Vector2d lens = distortToPixel(c, {r.x, r.y});
+    const Eigen::Vector2d pinhole = pinholePixel(c, lens);
+    EXPECT_NEAR(pinhole.x(), c.fx * r.x + c.cx, 1e-6);
+    EXPECT_NEAR(pinhole.y(), c.fy * r.y + c.cy, 1e-6);
+    const Eigen::Vector2d back = lensPixel(c, pinhole);
+    EXPECT_NEAR(back.x(), lens.x(), 1e-6);
+    EXPECT_NEAR(back.y(), lens.y(), 1e-6);
+  }
+  const CameraModel plain = CameraModel::fromVerticalFov(640, 480, 60);
+  EXPECT_EQ(pinholePixel(plain, {12.5, 40.25}), Eigen::Vector2d(12.5, 40.25));
+  EXPECT_EQ(lensPixel(plain, {12.5, 40.25}), Eigen::Vector2d(12.5, 40.25));
+}
+
 }  // namespace
 }  // namespace edgetrack
