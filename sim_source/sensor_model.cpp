@@ -67,12 +67,20 @@ struct SensorModel::Impl {
 SensorModel::SensorModel() : impl_(std::make_unique<Impl>()) {}
 SensorModel::~SensorModel() = default;
 
-int SensorModel::apply(const SensorEffects& e, uint64_t seed, uint8_t* gray, int width, int height,
+namespace {
+
+// The grey level the sensor reads, before noise: exposure gain, tone about mid-grey, saturation.
+double toneGrey(const SensorEffects& e, float level) {
+  const double grey = 255.0 * (0.5 + e.contrast * (e.exposure * level - 0.5));
+  return std::clamp(grey, 0.0, 255.0);
+}
+
+}  // namespace
+
+void SensorModel::blur(const SensorEffects& e, const uint8_t* gray, int width, int height,
                        int strideBytes) {
-  if (gray == nullptr || width <= 0 || height <= 0 || strideBytes < width) return -EINVAL;
-  if (!e.validate().empty()) return -EINVAL;
-  if (!e.active()) return 0;
-  cv::Mat image(height, width, CV_8UC1, gray, static_cast<std::size_t>(strideBytes));
+  const cv::Mat image(height, width, CV_8UC1, const_cast<uint8_t*>(gray),
+                      static_cast<std::size_t>(strideBytes));
   Impl& s = *impl_;
   image.convertTo(s.level, CV_32F, 1.0 / 255.0);
   if (e.defocusSigmaPx > 0) {
@@ -104,9 +112,16 @@ int SensorModel::apply(const SensorEffects& e, uint64_t seed, uint8_t* gray, int
     cv::filter2D(s.level, s.blurred, CV_32F, s.kernel, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
     std::swap(s.level, s.blurred);
   }
+}
+
+int SensorModel::apply(const SensorEffects& e, uint64_t seed, uint8_t* gray, int width, int height,
+                       int strideBytes) {
+  if (gray == nullptr || width <= 0 || height <= 0 || strideBytes < width) return -EINVAL;
+  if (!e.validate().empty()) return -EINVAL;
+  if (!e.active()) return 0;
+  blur(e, gray, width, height, strideBytes);
+  const Impl& s = *impl_;
   Random random{seed * 0x2545f4914f6cdd1dull + 0x1234567ull};
-  const double gain = e.exposure;
-  const double contrast = e.contrast;
   const double electronsPerGrey = e.fullWellElectrons > 0 ? e.fullWellElectrons / 255.0 : 0;
   const double read2 = e.readNoiseSigma * e.readNoiseSigma;
   const bool noisy = read2 > 0 || electronsPerGrey > 0;
@@ -116,8 +131,7 @@ int SensorModel::apply(const SensorEffects& e, uint64_t seed, uint8_t* gray, int
     const float* in = s.level.ptr<float>(v);
     uint8_t* out = gray + static_cast<std::size_t>(v) * strideBytes;
     for (int u = 0; u < width; ++u) {
-      double grey = 255.0 * (0.5 + contrast * (gain * in[u] - 0.5));
-      grey = std::clamp(grey, 0.0, 255.0);  // the sensor saturates before it is read out
+      double grey = toneGrey(e, in[u]);  // the sensor saturates before it is read out
       if (noisy) {
         // Poisson shot noise as a Gaussian of variance signal (in electrons): exact enough at
         // the hundreds of electrons of a lit scene.
@@ -136,6 +150,31 @@ int SensorModel::apply(const SensorEffects& e, uint64_t seed, uint8_t* gray, int
         grey += z * std::sqrt(shot2 + read2);
       }
       out[u] = static_cast<uint8_t>(std::clamp(std::lround(grey), 0l, 255l));
+    }
+  }
+  return 0;
+}
+
+int SensorModel::expected(const SensorEffects& e, const uint8_t* gray, int width, int height,
+                          int strideBytes, float* mean, double* variance) {
+  if (gray == nullptr || mean == nullptr || width <= 0 || height <= 0 || strideBytes < width) {
+    return -EINVAL;
+  }
+  if (!e.validate().empty()) return -EINVAL;
+  blur(e, gray, width, height, strideBytes);
+  const Impl& s = *impl_;
+  const double electronsPerGrey = e.fullWellElectrons > 0 ? e.fullWellElectrons / 255.0 : 0;
+  const double read2 = e.readNoiseSigma * e.readNoiseSigma;
+  for (int v = 0; v < height; ++v) {
+    const float* in = s.level.ptr<float>(v);
+    float* m = mean + static_cast<std::size_t>(v) * width;
+    double* var = variance != nullptr ? variance + static_cast<std::size_t>(v) * width : nullptr;
+    for (int u = 0; u < width; ++u) {
+      const double grey = toneGrey(e, in[u]);
+      m[u] = static_cast<float>(grey);
+      // Shot and read noise, and the 8-bit rounding's uniform error (1/12 of a level squared).
+      if (var != nullptr)
+        var[u] = read2 + (electronsPerGrey > 0 ? grey / electronsPerGrey : 0) + 1.0 / 12;
     }
   }
   return 0;

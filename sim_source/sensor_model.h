@@ -44,7 +44,19 @@ class SensorModel {
   int apply(const SensorEffects& effects, uint64_t seed, uint8_t* gray, int width, int height,
             int strideBytes);
 
+  /// What apply() would give on average: `mean` (width x height floats, rows packed) gets each
+  /// pixel's grey level before noise and 8-bit rounding, and `variance` (the same, doubles; may be
+  /// null) the variance of apply()'s output around it: shot and read noise plus 1/12 of a level
+  /// squared for the rounding. `gray` is read, not changed. For the test bed's Cramer-Rao bound.
+  /// Returns 0, or -EINVAL as apply() does.
+  int expected(const SensorEffects& effects, const uint8_t* gray, int width, int height,
+               int strideBytes, float* mean, double* variance);
+
  private:
+  // Defocus and motion blur of `gray` into Impl::level (0..1).
+  void blur(const SensorEffects& effects, const uint8_t* gray, int width, int height,
+            int strideBytes);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

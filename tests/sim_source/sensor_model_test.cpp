@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <vector>
@@ -115,6 +116,58 @@ TEST_F(SensorModelTest, ExposureAndContrastScaleAboutMidGrey) {
   ASSERT_EQ(dut_.apply(e, 1, image.data(), kW, kH, kW), 0);
   const double expected = 255 * (0.5 + 0.5 * (1.2 * 100 / 255.0 - 0.5));
   EXPECT_EQ(image[0], static_cast<uint8_t>(std::lround(expected)));
+}
+
+TEST_F(SensorModelTest, ExpectedIsTheMeanAndVarianceOfApply) {
+  // A blurred, toned, noisy edge, read 400 times: expected() must be what the reads average to
+  // and scatter by, pixel for pixel (the test bed's Cramer-Rao bound stands on both).
+  constexpr int w = 48, h = 32, reads = 400;
+  std::vector<uint8_t> scene(w * h);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) scene[v * w + u] = u + v / 3 < 30 ? 30 : 220;
+  }
+  SensorEffects e;
+  e.readNoiseSigma = 2;
+  e.fullWellElectrons = 4000;
+  e.defocusSigmaPx = 0.8;
+  e.motionBlurPx = 1.5;
+  e.motionBlurAngleDeg = 30;
+  e.exposure = 0.9;
+  e.contrast = 0.85;
+  std::vector<float> mean(w * h);
+  std::vector<double> variance(w * h);
+  const auto before = scene;
+  ASSERT_EQ(dut_.expected(e, scene.data(), w, h, w, mean.data(), variance.data()), 0);
+  EXPECT_EQ(scene, before);
+  std::vector<double> sum(w * h, 0.0), sum2(w * h, 0.0);
+  for (int k = 0; k < reads; ++k) {
+    auto image = scene;
+    ASSERT_EQ(dut_.apply(e, 100 + k, image.data(), w, h, w), 0);
+    for (int i = 0; i < w * h; ++i) {
+      sum[i] += image[i];
+      sum2[i] += double(image[i]) * image[i];
+    }
+  }
+  double chi2 = 0, varRatio = 0, spanLo = 255, spanHi = 0;
+  for (int i = 0; i < w * h; ++i) {
+    const double m = sum[i] / reads;
+    const double var = sum2[i] / reads - m * m;
+    chi2 += (m - mean[i]) * (m - mean[i]) / (variance[i] / reads);
+    varRatio += var / variance[i];
+    spanLo = std::min<double>(spanLo, mean[i]);
+    spanHi = std::max<double>(spanHi, mean[i]);
+  }
+  // Toned: 30 and 220 of 255 become ~0.5 + 0.85 (0.9 x - 0.5) of it.
+  EXPECT_NEAR(spanLo, 255 * (0.5 + 0.85 * (0.9 * 30 / 255 - 0.5)), 0.5);
+  EXPECT_NEAR(spanHi, 255 * (0.5 + 0.85 * (0.9 * 220 / 255 - 0.5)), 0.5);
+  EXPECT_NEAR(chi2 / (w * h), 1.0, 0.15);  // the means' error in units of their own scatter
+  EXPECT_NEAR(varRatio / (w * h), 1.0, 0.05);
+  // No noise: the variance is the rounding's alone.
+  e.readNoiseSigma = 0;
+  e.fullWellElectrons = 0;
+  ASSERT_EQ(dut_.expected(e, scene.data(), w, h, w, mean.data(), variance.data()), 0);
+  EXPECT_DOUBLE_EQ(variance[0], 1.0 / 12);
+  EXPECT_EQ(dut_.expected(e, scene.data(), w, h, w, nullptr, variance.data()), -EINVAL);
 }
 
 TEST_F(SensorModelTest, BadEffectsAndArgumentsAreRefused) {
