@@ -12,7 +12,7 @@ endforeach()
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/builtin_presets.inc CONTENT "${preset_inc}"
      @ONLY)
 
-add_library(edgetrack_testbed STATIC preset.cpp sweep_runner.cpp sweep_report.cpp)
+add_library(edgetrack_testbed STATIC preset.cpp sweep_runner.cpp sweep_report.cpp pose_bound.cpp)
 target_include_directories(edgetrack_testbed PUBLIC ${PROJECT_SOURCE_DIR}
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(edgetrack_testbed PUBLIC edgetrack_sim edgetrack_tracker edgetrack_common

@@ -2,6 +2,8 @@
 // Renders and solves a preset's samples, in parallel worker processes with a timeout per sample.
 #include "apps/testbed/sweep_runner.h"
 
+#include "apps/testbed/pose_bound.h"
+
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -277,6 +279,14 @@ int SampleWorker::render(const Sample& sample) {
   const int rc = renderer_->render(scene_, PixelFormat::kGray8, image_.data(), camera_.width);
   lastRenderMs_ = msSince(t0);
   if (rc != 0) return rc;
+  if (preset_.target == TargetType::kBoard) {
+    const std::size_t n = static_cast<std::size_t>(camera_.width) * camera_.height;
+    expected_.resize(n);
+    variance_.resize(n);
+    const int rc1 = sensor_.expected(effects, image_.data(), camera_.width, camera_.height,
+                                     camera_.width, expected_.data(), variance_.data());
+    if (rc1 != 0) return rc1;
+  }
   const auto t1 = Clock::now();
   const int rc2 = sensor_.apply(effects, sample.seed, image_.data(), camera_.width, camera_.height,
                                 camera_.width);
@@ -293,6 +303,12 @@ SampleResult SampleWorker::run(const Sample& sample) {
   }
   r.renderMs = lastRenderMs_;
   r.effectsMs = lastEffectsMs_;
+  if (preset_.target == TargetType::kBoard) {
+    const PoseBound bound = boardPoseBound(expected_.data(), variance_.data(), camera_,
+                                           scene_.targets[0].board, sample.truth);
+    r.boundValid = bound.valid;
+    for (int i = 0; i < 9; ++i) r.positionBound[i] = bound.covariance(i / 3, i % 3);
+  }
   const cv::Mat gray(camera_.height, camera_.width, CV_8UC1, image_.data());
   ++frameSeq_;
   if (preset_.target == TargetType::kNone) {

@@ -45,6 +45,10 @@ struct SampleResult {
   /// The covariance published with the pose (TargetObservation::covariance), if any.
   bool covarianceValid = false;
   double covariance[36] = {};
+  /// Boards: the Cramer-Rao bound on the position of the board's origin from this frame's pixels
+  /// (boardPoseBound(), m^2, row-major 3 x 3), whether or not the board was found.
+  bool boundValid = false;
+  double positionBound[9] = {};
   /// kEmpty frames: posed detections (what a daemon configured for every id would publish) and
   /// libapriltag's accepted detections, per Preset::falseFamilies entry.
   uint32_t falsePosed[4] = {0, 0, 0, 0};
@@ -66,6 +70,12 @@ class SampleWorker {
   const std::vector<uint8_t>& image() const { return image_; }
   const CameraModel& camera() const { return camera_; }
   const BoardSpec& board() const { return board_; }
+  /// The scene as last rendered (the pattern, the light).
+  const Scene& scene() const { return scene_; }
+  /// Boards: the last render's noise-free grey levels and noise variances
+  /// (SensorModel::expected()), camera-sized, rows packed.
+  const std::vector<float>& expectedImage() const { return expected_; }
+  const std::vector<double>& varianceImage() const { return variance_; }
   const char* lastError() const { return renderer_->lastError(); }
 
  private:
@@ -85,6 +95,9 @@ class SampleWorker {
   TagLayout cubeLayout_;
   Scene scene_;
   std::vector<uint8_t> image_;
+  // Boards: the frame's noise-free grey levels and noise variances, for the bound.
+  std::vector<float> expected_;
+  std::vector<double> variance_;
   double lastRenderMs_ = 0;
   double lastEffectsMs_ = 0;
 };

@@ -8,6 +8,8 @@ edgetrack_add_test(testbed_sweep_report_test SOURCES sweep_report_test.cpp LIBS 
                    LABEL testbed)
 edgetrack_add_test(testbed_hard_sample_test SOURCES hard_sample_test.cpp LIBS edgetrack_testbed
                    LABEL testbed)
+edgetrack_add_test(testbed_pose_bound_test SOURCES pose_bound_test.cpp LIBS edgetrack_testbed
+                   LABEL testbed)
 
 # Each reduced preset (presets/ctest/, a few dozen samples) through `edgetrack sweep --check`.
 set(testbed_env "EDGETRACK=$<TARGET_FILE:edgetrack>;PRESETS=${PROJECT_SOURCE_DIR}/presets")
