@@ -181,6 +181,16 @@ def main():
                      label="RMS along sight")
             ax1.plot(x, [err(r, "rms_lateral_mm") for r in pts], "--", color="grey",
                      label="RMS across sight")
+        if any(num(r, "with_bound") > 0 for r in pts):
+            # The Cramer-Rao bound: the least RMS error any unbiased tracker could have on x
+            # and along the line of sight from these frames (apps/testbed/pose_bound.h).
+            def bound(r, key):
+                return num(r, key) if num(r, "with_bound") > 0 else float("nan")
+
+            ax1.plot(x, [bound(r, "bound_x_mm") for r in pts], "-", lw=3, alpha=0.35,
+                     color="tab:red", label="bound x")
+            ax1.plot(x, [bound(r, "bound_range_mm") for r in pts], "-", lw=3, alpha=0.35,
+                     color="black", label="bound along sight")
         ax1.set_ylabel("position error (mm)")
         ax1.set_yscale("symlog", linthresh=1e-3)
         ax1.legend(ncol=3, fontsize=8)

@@ -160,6 +160,9 @@ int runSweepCommand(const SweepOptions& o) {
   if (const std::string honest = formatCovarianceCheck(points); !honest.empty()) {
     table += "\n" + honest;
   }
+  if (const std::string bound = formatBoundCheck(points); !bound.empty()) {
+    table += "\n" + bound;
+  }
   const std::string targetText = formatChecks(checks);
   std::ofstream((dir / "summary.md").string()) << header << table << "\n" << targetText;
   std::ofstream((dir / "targets.txt").string()) << targetText;

@@ -2,6 +2,8 @@
 // A sweep's results: per-sample errors, the CSV, the summary per sweep point and the target checks.
 #include "apps/testbed/sweep_report.h"
 
+#include "apps/testbed/pose_bound.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -87,6 +89,7 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
   std::map<std::pair<int, double>, std::size_t> at;
   std::vector<std::vector<std::array<double, PointSummary::kErrors>>> errors;
   std::vector<double> ambiguitySum, tagSum, neesPositionSum, neesOrientationSum;
+  std::vector<std::array<double, 8>> boundSum;  // bound variances, then squared errors: x y z range
   std::vector<double> solveMs;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
@@ -108,6 +111,7 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
       tagSum.push_back(0);
       neesPositionSum.push_back(0);
       neesOrientationSum.push_back(0);
+      boundSum.push_back({});
     }
     PointSummary& p = points[it->second];
     const SampleResult& r = results[i];
@@ -141,6 +145,18 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
       if (e.neesPosition <= kChiSquare95) ++p.within95Position;
       if (e.neesOrientation <= kChiSquare95) ++p.within95Orientation;
     }
+    if (r.boundValid) {
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> c(r.positionBound);
+      const PositionBoundMm b = positionBoundMm(c, s.truth.positionM);
+      const double err[4] = {e.xMm, e.yMm, e.zMm, e.rangeMm};
+      const double bound[4] = {b.x, b.y, b.z, b.range};
+      auto& sum = boundSum[it->second];
+      for (int a = 0; a < 4; ++a) {
+        sum[a] += bound[a] * bound[a];
+        sum[4 + a] += err[a] * err[a];
+      }
+      ++p.withBound;
+    }
     errors[it->second].push_back({e.xMm, e.yMm, e.zMm, e.rollDeg, e.pitchDeg, e.yawDeg, e.angleDeg,
                                   e.positionMm, e.rangeMm, e.lateralMm});
   }
@@ -154,6 +170,10 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
     if (p.withCovariance > 0) {
       p.meanNeesPosition = neesPositionSum[k] / p.withCovariance;
       p.meanNeesOrientation = neesOrientationSum[k] / p.withCovariance;
+    }
+    for (int a = 0; a < 4 && p.withBound > 0; ++a) {
+      p.boundRms[a] = std::sqrt(boundSum[k][a] / p.withBound);
+      p.boundErrorRms[a] = std::sqrt(boundSum[k][4 + a] / p.withBound);
     }
     const auto& es = errors[k];
     if (es.empty()) continue;
@@ -187,6 +207,11 @@ std::vector<TargetCheck> checkTargets(const Preset& preset, const std::vector<Sa
     bool any = false;
     int empty = 0;
     std::string emptyAt;
+    // Boards, position: the Cramer-Rao bound at the worst point, and the points where the
+    // bound itself is above the target (no unbiased tracker meets it there).
+    double worstBound = 0;
+    int beyond = 0;
+    std::string beyondAt;
     for (const PointSummary& p : points) {
       if (angles) {
         // The limit is on tilt (pitch, yaw); roll is checked over its whole range.
@@ -204,6 +229,12 @@ std::vector<TargetCheck> checkTargets(const Preset& preset, const std::vector<Sa
       if (p.rms[axis] >= worst) {
         worst = p.rms[axis];
         where = fmt::format("{} {}", sweepAxisName(p.axis), valueText(p.axis, p.value));
+        worstBound = axis < 3 && p.withBound > 0 ? p.boundRms[axis] : 0;
+      }
+      if (axis < 3 && p.withBound > 0 && p.boundRms[axis] > bound) {
+        if (beyond++ == 0)
+          beyondAt = fmt::format("{} {} ({:.4f} {})", sweepAxisName(p.axis),
+                                 valueText(p.axis, p.value), p.boundRms[axis], unit);
       }
     }
     TargetCheck c;
@@ -211,6 +242,11 @@ std::vector<TargetCheck> checkTargets(const Preset& preset, const std::vector<Sa
                                   bound, unit, t.angleLimitDeg)
                     : fmt::format("{} RMS <= {} {} at every point", label, bound, unit);
     c.measured = any ? fmt::format("worst {:.4f} {} ({})", worst, unit, where) : "no pose found";
+    if (worstBound > 0) c.measured += fmt::format("; the bound there {:.4f} {}", worstBound, unit);
+    if (beyond > 0) {
+      c.measured += fmt::format("; the bound itself above the target at {} point(s), first {}",
+                                beyond, beyondAt);
+    }
     if (empty > 0)
       c.measured += fmt::format("; {} point(s) without any pose, first {}", empty, emptyAt);
     c.met = any && empty == 0 && worst <= bound;
@@ -389,7 +425,8 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
                "light_x,light_y,light_z,ambient,diffuse,k1,k2,p1,p2,k3,supersamples,seed,"
                "target,lane,ambiguity,ambiguous,tracked,tag_count,err_pos_mm,"
                "false_posed_0,false_raw_0,false_posed_1,false_raw_1,view_angle_deg,"
-               "err_range_mm,err_lateral_mm,nees_position,nees_orientation\n");
+               "err_range_mm,err_lateral_mm,nees_position,nees_orientation,bound_x_mm,bound_y_mm,"
+               "bound_z_mm,bound_range_mm\n");
   const Realism& re = preset.realism;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
@@ -437,9 +474,16 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
       std::fprintf(f, ",,");
     }
     if (std::isfinite(e.neesPosition) && std::isfinite(e.neesOrientation)) {
-      std::fprintf(f, ",%.4f,%.4f\n", e.neesPosition, e.neesOrientation);
+      std::fprintf(f, ",%.4f,%.4f", e.neesPosition, e.neesOrientation);
     } else {
-      std::fprintf(f, ",,\n");
+      std::fprintf(f, ",,");
+    }
+    if (r.boundValid) {
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> c(r.positionBound);
+      const PositionBoundMm b = positionBoundMm(c, s.truth.positionM);
+      std::fprintf(f, ",%.6f,%.6f,%.6f,%.6f\n", b.x, b.y, b.z, b.range);
+    } else {
+      std::fprintf(f, ",,,,\n");
     }
   }
   const bool ok = std::fclose(f) == 0;
@@ -459,7 +503,8 @@ bool writeSummaryCsv(const std::string& path, const std::vector<PointSummary>& p
   std::fprintf(f,
                ",mean_solve_ms,distance_m,mean_ambiguity,max_ambiguity,ambiguous,tracked,"
                "mean_tags,false_posed_0,false_raw_0,false_posed_1,false_raw_1,with_covariance,"
-               "mean_nees_position,mean_nees_orientation,within95_position,within95_orientation\n");
+               "mean_nees_position,mean_nees_orientation,within95_position,within95_orientation,"
+               "with_bound,bound_x_mm,bound_y_mm,bound_z_mm,bound_range_mm\n");
   for (const PointSummary& p : points) {
     std::fprintf(f, "%s,%.6g,%d,%d,%d,%d,%.4f", sweepAxisName(p.axis), p.value, p.samples, p.found,
                  p.timeouts, p.flipped, p.detectionRate());
@@ -469,8 +514,10 @@ bool writeSummaryCsv(const std::string& path, const std::vector<PointSummary>& p
     std::fprintf(f, ",%.3f,%.4f,%.5f,%.5f,%d,%d,%.3f,%d,%d,%d,%d", p.meanSolveMs, p.distanceM,
                  p.meanAmbiguity, p.maxAmbiguity, p.ambiguous, p.tracked, p.meanTags,
                  p.falsePosed[0], p.falseRaw[0], p.falsePosed[1], p.falseRaw[1]);
-    std::fprintf(f, ",%d,%.4f,%.4f,%d,%d\n", p.withCovariance, p.meanNeesPosition,
+    std::fprintf(f, ",%d,%.4f,%.4f,%d,%d", p.withCovariance, p.meanNeesPosition,
                  p.meanNeesOrientation, p.within95Position, p.within95Orientation);
+    std::fprintf(f, ",%d,%.6f,%.6f,%.6f,%.6f\n", p.withBound, p.boundRms[0], p.boundRms[1],
+                 p.boundRms[2], p.boundRms[3]);
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok && error != nullptr) *error = fmt::format("{}: write failed", path);
@@ -561,6 +608,31 @@ std::string formatCovarianceCheck(const std::vector<PointSummary>& points) {
   for (const PointSummary& p : points) {
     if (p.withCovariance < kMinPerPoint) continue;
     row(fmt::format("{} {}", sweepAxisName(p.axis), valueText(p.axis, p.value)), p);
+  }
+  return s;
+}
+
+std::string formatBoundCheck(const std::vector<PointSummary>& points) {
+  bool any = false;
+  for (const PointSummary& p : points) any = any || p.withBound > 0;
+  if (!any) return {};
+  std::string s =
+      "| point | with bound | RMS x mm | bound x mm | x / bound | RMS z mm | bound z mm | z / "
+      "bound "
+      "| RMS range mm | bound range mm | range / bound |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  const auto ratio = [](double err, double bound) {
+    return bound > 0 ? fmt::format("{:.2f}", err / bound) : std::string("-");
+  };
+  for (const PointSummary& p : points) {
+    if (p.withBound == 0) continue;
+    s += fmt::format(
+        "| {} {} | {} | {:.4f} | {:.4f} | {} | {:.4f} | {:.4f} | {} | {:.4f} | {:.4f} "
+        "| {} |\n",
+        sweepAxisName(p.axis), valueText(p.axis, p.value), p.withBound, p.boundErrorRms[0],
+        p.boundRms[0], ratio(p.boundErrorRms[0], p.boundRms[0]), p.boundErrorRms[2], p.boundRms[2],
+        ratio(p.boundErrorRms[2], p.boundRms[2]), p.boundErrorRms[3], p.boundRms[3],
+        ratio(p.boundErrorRms[3], p.boundRms[3]));
   }
   return s;
 }

@@ -58,6 +58,12 @@ struct PointSummary {
   int withCovariance = 0;
   double meanNeesPosition = 0, meanNeesOrientation = 0;
   int within95Position = 0, within95Orientation = 0;
+  /// Boards: found, unflipped samples with a Cramer-Rao bound (SampleResult::positionBound),
+  /// and the bound's RMS over them (the root of the mean variance) on x, y, z and range, mm: no
+  /// unbiased tracker's RMS error over the same frames can be below it. `boundErrorRms` is the
+  /// tracker's RMS error on the same four over the same samples.
+  int withBound = 0;
+  double boundRms[4] = {}, boundErrorRms[4] = {};
   int ambiguous = 0;
   int tracked = 0;
   double meanTags = 0;
@@ -96,6 +102,10 @@ std::string formatSummary(const Preset& preset, const std::vector<PointSummary>&
 /// Markdown table of the covariance check (PointSummary::meanNeesPosition...): all points, then
 /// each with 10 or more samples that carried a covariance; empty when none did.
 std::string formatCovarianceCheck(const std::vector<PointSummary>& points);
+/// Markdown table of the tracker's RMS error against the Cramer-Rao bound (PointSummary::
+/// boundRms) per point, with their ratio (1 = as good as any unbiased tracker can be); empty
+/// when no sample had a bound.
+std::string formatBoundCheck(const std::vector<PointSummary>& points);
 std::string formatViewAngles(const std::vector<Sample>& samples,
                              const std::vector<SampleResult>& results);
 std::string formatChecks(const std::vector<TargetCheck>& checks);

@@ -106,6 +106,44 @@ TEST(SweepReportTest, ErrorIsWeighedByThePublishedCovariance) {
   EXPECT_EQ(outside[0].within95Position, 0);
 }
 
+TEST(SweepReportTest, ErrorIsSetAgainstTheBoundOverTheSameSamples) {
+  // Two samples with a bound of 0.1 mm (x), 0.2 mm (z), one without; errors 0.3 and 0.1 mm in
+  // x: the point's RMS over the bounded ones is sqrt((0.09 + 0.01) / 2), the bound 0.1.
+  std::vector<Sample> s = {sampleAt(0, SweepAxis::kDistance, 0.3),
+                           sampleAt(1, SweepAxis::kDistance, 0.3),
+                           sampleAt(2, SweepAxis::kDistance, 0.3)};
+  std::vector<SampleResult> r = {resultOf(s[0], {0.0003, 0, 0}, Eigen::Quaterniond::Identity()),
+                                 resultOf(s[1], {-0.0001, 0, 0}, Eigen::Quaterniond::Identity()),
+                                 resultOf(s[2], {0.005, 0, 0}, Eigen::Quaterniond::Identity())};
+  for (int k = 0; k < 2; ++k) {
+    r[k].boundValid = true;
+    r[k].positionBound[0] = 1e-8;
+    r[k].positionBound[4] = 1e-8;
+    r[k].positionBound[8] = 4e-8;
+  }
+  const auto points = summarise(s, r);
+  ASSERT_EQ(points.size(), 1u);
+  EXPECT_EQ(points[0].withBound, 2);
+  EXPECT_NEAR(points[0].boundRms[0], 0.1, 1e-9);
+  EXPECT_NEAR(points[0].boundRms[2], 0.2, 1e-9);
+  EXPECT_NEAR(points[0].boundErrorRms[0], std::sqrt(0.05), 1e-9);
+  // Range lies along the line of sight to (0.01, -0.02, 0.3): mostly z.
+  EXPECT_GT(points[0].boundRms[3], 0.19);
+  EXPECT_LT(points[0].boundRms[3], 0.2);
+  const std::string t = formatBoundCheck(points);
+  EXPECT_NE(t.find("| 0.2236 | 0.1000 | 2.24 |"), std::string::npos) << t;
+  // A target under the bound says so.
+  Preset p;
+  p.targets.maxRmsXMm = 0.05;
+  const auto checks = checkTargets(p, s, r, points);
+  ASSERT_EQ(checks.size(), 1u);
+  EXPECT_FALSE(checks[0].met);
+  EXPECT_NE(checks[0].measured.find("bound itself above the target at 1 point"), std::string::npos)
+      << checks[0].measured;
+  r[0].boundValid = r[1].boundValid = false;
+  EXPECT_EQ(formatBoundCheck(summarise(s, r)), "");
+}
+
 TEST(SweepReportTest, HalfTurnIsFlipped) {
   const Sample s = sampleAt(0, SweepAxis::kRoll, 90);
   const auto e = sampleError(
