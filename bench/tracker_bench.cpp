@@ -70,17 +70,21 @@ void trackerRun(benchmark::State& state, bool withBoard, bool gridRefinement, bo
 // The grid refiner alone, on the corners the tracker found on each frame, with the frames halved
 // (area-averaged): squares of ~7.8 px, a board at ~0.6 m, where the refiner reads centred
 // profiles (under 12 px); against the fixed-band centroids they replaced there.
-void gridRefinerRun(benchmark::State& state, bool centred) {
+// Full size (`halve` false): squares of ~15.6 px, a board at ~0.3 m, where until the seventh
+// stop the refiner read centroids (centredBelowPx 12).
+void gridRefinerRun(benchmark::State& state, bool centred, bool halve = true) {
   const Frames& f = frames();
   std::string error;
   auto finder = CheckerboardTracker::create(1, BoardSpec{9, 6, 0.005}, {}, &error);
   CameraModel half = f.camera;
-  half.width /= 2;
-  half.height /= 2;
-  half.fx *= 0.5;
-  half.fy *= 0.5;
-  half.cx = (half.cx + 0.5) * 0.5 - 0.5;
-  half.cy = (half.cy + 0.5) * 0.5 - 0.5;
+  if (halve) {
+    half.width /= 2;
+    half.height /= 2;
+    half.fx *= 0.5;
+    half.fy *= 0.5;
+    half.cx = (half.cx + 0.5) * 0.5 - 0.5;
+    half.cy = (half.cy + 0.5) * 0.5 - 0.5;
+  }
   std::vector<cv::Mat> images;
   std::vector<std::vector<cv::Point2f>> start;
   TargetObservation obs;
@@ -88,10 +92,14 @@ void gridRefinerRun(benchmark::State& state, bool centred) {
     finder->reset();
     finder->process(frame, f.camera, obs);
     if (!obs.found) continue;
+    start.push_back(finder->corners());
+    if (!halve) {
+      images.push_back(frame);
+      continue;
+    }
     cv::Mat small;
     cv::resize(frame, small, cv::Size(half.width, half.height), 0, 0, cv::INTER_AREA);
     images.push_back(small);
-    start.push_back(finder->corners());
     for (cv::Point2f& c : start.back())
       c = (c + cv::Point2f(0.5f, 0.5f)) * 0.5f - cv::Point2f(0.5f, 0.5f);
   }
@@ -114,6 +122,12 @@ void gridRefinerRun(benchmark::State& state, bool centred) {
 }
 void BM_GridRefinerCentredProfiles(benchmark::State& state) { gridRefinerRun(state, true); }
 void BM_GridRefinerFixedBand(benchmark::State& state) { gridRefinerRun(state, false); }
+void BM_GridRefinerFullSizeCentroids(benchmark::State& state) {
+  gridRefinerRun(state, false, false);
+}
+void BM_GridRefinerFullSizeCentredProfiles(benchmark::State& state) {
+  gridRefinerRun(state, true, false);
+}
 
 void BM_TrackerBoard(benchmark::State& state) { trackerRun(state, true, true, false); }
 void BM_TrackerBoardNoGridRefinement(benchmark::State& state) {
@@ -135,6 +149,8 @@ BENCHMARK(BM_TrackerBoardNoGridRefinement)->Unit(benchmark::kMillisecond)->MinTi
 BENCHMARK(BM_TrackerBoardTracking)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_GridRefinerFixedBand)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK(BM_GridRefinerCentredProfiles)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK(BM_GridRefinerFullSizeCentroids)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK(BM_GridRefinerFullSizeCentredProfiles)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK(BM_TrackerBoardNoFastCheck)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_PrototypeNoBoard)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_TrackerNoBoard)->Unit(benchmark::kMillisecond)->MinTime(2.0);

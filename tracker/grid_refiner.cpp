@@ -23,10 +23,6 @@ constexpr double kBandFraction = 0.4;
 // The centroid's band: its whole-pixel window around the predicted line must not reach the next
 // edge.
 constexpr double kCentroidBandFraction = 0.3;
-// Squares (the smallest spacing) under which the narrow passes read centred profiles. On larger
-// squares the centroid's band is its full 3 px, far enough from a blurred edge for its levels,
-// and far cheaper (bench/tracker_bench: 18 times on squares of ~7.8 px).
-constexpr double kCentredBelowPx = 12.0;
 // Squares under this: nothing to gain, much to lose.
 constexpr double kMinSquarePx = 3.3;
 
@@ -303,7 +299,7 @@ bool GridRefiner::refine(const cv::Mat& gray, const CameraModel& camera,
   std::copy(current.begin(), current.end(), start_.begin());  // for the shift check
 
   const double minSpacing = gridLineSpacing(current, nx_, ny_);
-  const bool centred = options_.centredProfiles && minSpacing < kCentredBelowPx;
+  const bool centred = options_.centredProfiles && minSpacing < options_.centredBelowPx;
   const double bandHalf = std::min(options_.bandHalfWidthPx,
                                    (centred ? kBandFraction : kCentroidBandFraction) * minSpacing);
   if (minSpacing < kMinSquarePx || bandHalf < 1.0) return false;

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -26,14 +27,18 @@ struct GridRefinerOptions {
   double maxCornerShiftPx = 1.5;
   /// Passes of sample -> fit; the second re-centres the bands on the first pass's lines.
   int passes = 2;
-  /// Where grid lines are under 12 px apart (gridLineSpacing), each narrow pass's edge sample
-  /// from a profile along the crossing grid lines (the normal on a face-on board), exactly as
-  /// wide across the edge as +-0.4 of that spacing and re-centred on the edge (fineEdge); wider
-  /// spacings keep the centroid below, whose band is then 3 px. false: the
-  /// centroid of differences over a band of whole pixels around the predicted line, 0.3 of the
-  /// smallest spacing (until 2026-12: biased by up to 0.05 px under blur); kept as the baseline
-  /// that bench/tracker_bench measures against.
+  /// Where grid lines are under centredBelowPx apart (gridLineSpacing), each narrow pass's edge
+  /// sample from a profile along the crossing grid lines (the normal on a face-on board),
+  /// exactly as wide across the edge as +-0.4 of that spacing (at most bandHalfWidthPx) and
+  /// re-centred on the edge (fineEdge). Elsewhere, or with false: the centroid of differences
+  /// over a band of whole pixels around the predicted line, 0.3 of the smallest spacing (until
+  /// 2026-12: biased by up to 0.05 px under blur); kept as the baseline that
+  /// bench/tracker_bench measures against.
   bool centredProfiles = true;
+  /// Until the seventh stop (2026-12-13) 12 px: wider spacings (boards nearer than ~0.4 m) got
+  /// the centroid, whose errors under the realistic profile were 3.4-4.5 times the Cramer-Rao
+  /// bound against 2.4-3.9 with profiles (docs/ACCURACY.md). Now every spacing gets profiles.
+  double centredBelowPx = std::numeric_limits<double>::infinity();
 };
 
 /// The smallest distance between two neighbouring parallel grid lines of `corners` (row-major,
