@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Per-frame cost of the checkerboard tracker against the prototype's method, on the same frames.
+#include <limits>
+
 #include <benchmark/benchmark.h>
 #include <opencv2/imgproc.hpp>
 
@@ -49,10 +51,11 @@ void BM_PrototypeNoBoard(benchmark::State& state) {
 }
 
 void trackerRun(benchmark::State& state, bool withBoard, bool gridRefinement, bool tracking,
-                bool fastCheck = true) {
+                bool fastCheck = true, double centredBelowPx = 12.0) {
   const Frames& f = frames();
   CheckerboardOptions options;
   options.fastCheck = fastCheck;
+  options.centredProfilesBelowPx = centredBelowPx;
   options.gridRefinement = gridRefinement;
   options.trackingMode = tracking;
   std::string error;
@@ -70,8 +73,8 @@ void trackerRun(benchmark::State& state, bool withBoard, bool gridRefinement, bo
 // The grid refiner alone, on the corners the tracker found on each frame, with the frames halved
 // (area-averaged): squares of ~7.8 px, a board at ~0.6 m, where the refiner reads centred
 // profiles (under 12 px); against the fixed-band centroids they replaced there.
-// Full size (`halve` false): squares of ~15.6 px, a board at ~0.3 m, where until the seventh
-// stop the refiner read centroids (centredBelowPx 12).
+// Full size (`halve` false): squares of ~15.6 px, a board at ~0.3 m, where the refiner reads
+// centroids by default (centredBelowPx 12); `centred` gives them profiles too.
 void gridRefinerRun(benchmark::State& state, bool centred, bool halve = true) {
   const Frames& f = frames();
   std::string error;
@@ -109,6 +112,7 @@ void gridRefinerRun(benchmark::State& state, bool centred, bool halve = true) {
   }
   GridRefinerOptions options;
   options.centredProfiles = centred;
+  if (centred) options.centredBelowPx = std::numeric_limits<double>::infinity();
   GridRefiner dut(9, 6, options);
   std::vector<cv::Point2f> corners;
   std::size_t i = 0;
@@ -134,6 +138,10 @@ void BM_TrackerBoardNoGridRefinement(benchmark::State& state) {
   trackerRun(state, true, false, false);
 }
 void BM_TrackerBoardTracking(benchmark::State& state) { trackerRun(state, true, true, true); }
+// Tracking with centred profiles on every board (CheckerboardOptions::centredProfilesBelowPx).
+void BM_TrackerBoardTrackingProfiles(benchmark::State& state) {
+  trackerRun(state, true, true, true, true, 1e4);
+}
 void BM_TrackerNoBoard(benchmark::State& state) { trackerRun(state, false, true, false); }
 // Without the fast check: the full search through the X-junction locator's regions first.
 void BM_TrackerBoardNoFastCheck(benchmark::State& state) {
@@ -147,6 +155,7 @@ BENCHMARK(BM_PrototypeBoard)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_TrackerBoard)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_TrackerBoardNoGridRefinement)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_TrackerBoardTracking)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_TrackerBoardTrackingProfiles)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_GridRefinerFixedBand)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK(BM_GridRefinerCentredProfiles)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK(BM_GridRefinerFullSizeCentroids)->Unit(benchmark::kMicrosecond)->MinTime(2.0);

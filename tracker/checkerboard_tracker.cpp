@@ -292,6 +292,8 @@ std::string CheckerboardOptions::validate() const {
     return fmt::format("minColourContrast must be > 0 grey levels, got {}", minColourContrast);
   if (!(subPixWindowFraction > 0 && subPixWindowFraction < 1))
     return fmt::format("subPixWindowFraction must be in (0, 1), got {}", subPixWindowFraction);
+  if (!(centredProfilesBelowPx >= 0))
+    return fmt::format("centredProfilesBelowPx must be >= 0, got {}", centredProfilesBelowPx);
   if (minSubPixHalfWindow < 1 || maxSubPixHalfWindow < minSubPixHalfWindow)
     return fmt::format("sub-pixel half window range {}..{} must satisfy 1 <= min <= max",
                        minSubPixHalfWindow, maxSubPixHalfWindow);
@@ -321,7 +323,8 @@ CheckerboardTracker::CheckerboardTracker(uint16_t id, const BoardSpec& board,
       board_(board),
       options_(options),
       objectPoints_(board.objectPoints()),
-      refiner_(board.innerCornersX, board.innerCornersY) {
+      refiner_(board.innerCornersX, board.innerCornersY,
+               GridRefinerOptions{.centredBelowPx = options.centredProfilesBelowPx}) {
   const auto n = static_cast<std::size_t>(board.cornerCount());
   for (const cv::Point3f& p : objectPoints_) {
     targetPoints_.emplace_back(p.x, p.y, p.z);

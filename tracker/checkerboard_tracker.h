@@ -44,6 +44,11 @@ struct CheckerboardOptions {
   bool fastCheck = true;
   /// Refine the corners by fitting the board's grid lines (GridRefiner); off: cornerSubPix only.
   bool gridRefinement = true;
+  /// GridRefinerOptions::centredBelowPx: grid lines closer than this get centred edge profiles,
+  /// wider ones the centroid. 12 keeps a tracked frame near 0.1 ms; a larger value (1e4: every
+  /// board) lowers the error of near boards under blur and noise by 13-37 % for ~0.7 ms more a
+  /// refinement on squares of ~15 px.
+  double centredProfilesBelowPx = 12.0;
   /// Once found, refine the board where the last poses predict it instead of searching the
   /// whole frame; the full search runs only when that fails. Allocation-free.
   bool trackingMode = true;

@@ -4,7 +4,6 @@
 
 #include <array>
 #include <cstdint>
-#include <limits>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -35,10 +34,12 @@ struct GridRefinerOptions {
   /// 2026-12: biased by up to 0.05 px under blur); kept as the baseline that
   /// bench/tracker_bench measures against.
   bool centredProfiles = true;
-  /// Until the seventh stop (2026-12-13) 12 px: wider spacings (boards nearer than ~0.4 m) got
-  /// the centroid, whose errors under the realistic profile were 3.4-4.5 times the Cramer-Rao
-  /// bound against 2.4-3.9 with profiles (docs/ACCURACY.md). Now every spacing gets profiles.
-  double centredBelowPx = std::numeric_limits<double>::infinity();
+  /// 12 px: wider spacings (boards nearer than ~0.4 m on the default camera) get the centroid,
+  /// 20 times cheaper on squares of ~15 px (bench/tracker_bench: ~0.09 against ~1.7 ms a
+  /// refinement), which keeps a tracked frame within issue 4's 0.2 ms. Its errors under the test
+  /// bed's realistic profile are 3.4-4.5 times the Cramer-Rao bound there, against 2.4-3.9 with
+  /// profiles (docs/ACCURACY.md); infinity gives every spacing profiles.
+  double centredBelowPx = 12.0;
 };
 
 /// The smallest distance between two neighbouring parallel grid lines of `corners` (row-major,

@@ -124,6 +124,7 @@ void readCheckerboard(TableReader& r, const toml::value& at, TargetConfig& t) {
   r.getDouble("square_size_m", t.squareSizeM, 0.0, 10.0, true);
   r.getDouble("margin_m", t.marginM, 0.0, 10.0);
   r.getBool("fast_check", t.fastCheck);
+  r.getDouble("centred_profiles_below_px", t.centredProfilesBelowPx, 0.0, 10000.0);
   // The board's x axis runs along its longer side whichever way round the user wrote it.
   if (t.innerCornersY > t.innerCornersX) std::swap(t.innerCornersX, t.innerCornersY);
   BoardSpec spec{t.innerCornersX, t.innerCornersY, t.squareSizeM};
@@ -419,8 +420,10 @@ std::string formatConfig(const DaemonConfig& c) {
     out += fmt::format("[[target]]\nid = {}\nkind = \"{}\"\n", t.id, t.kind);
     if (t.kind == "checkerboard") {
       out += fmt::format(
-          "inner_corners = [{}, {}]\nsquare_size_m = {}\nmargin_m = {}\nfast_check = {}\n",
-          t.innerCornersX, t.innerCornersY, t.squareSizeM, t.marginM, t.fastCheck);
+          "inner_corners = [{}, {}]\nsquare_size_m = {}\nmargin_m = {}\nfast_check = {}\n"
+          "centred_profiles_below_px = {}\n",
+          t.innerCornersX, t.innerCornersY, t.squareSizeM, t.marginM, t.fastCheck,
+          t.centredProfilesBelowPx);
     } else if (t.kind == "apriltag") {
       out += fmt::format("family = \"{}\"\ntag_id = {}\nsize_m = {}\npaper_m = {}\n",
                          tagFamilyName(t.family), t.tagId, t.tagSizeM, t.paperM);

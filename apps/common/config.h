@@ -77,6 +77,10 @@ struct TargetConfig {
   /// 1080p, 60-degree camera); false reaches ~1 m, at a fraction of a second of a worker core
   /// per full search (the frame never waits longer than the search budget).
   bool fastCheck = true;
+  /// CheckerboardOptions::centredProfilesBelowPx: grid lines closer than this many pixels get
+  /// centred edge profiles. 12 (default): boards beyond ~0.4 m; 10000: every board, 13-37 % less
+  /// error on near boards under blur and noise, ~0.7 ms more per tracked frame.
+  double centredProfilesBelowPx = 12.0;
   // kind = "apriltag": one tag
   TagFamily family = TagFamily::kTag36h11;
   int tagId = 0;

@@ -188,6 +188,7 @@ bool makeTargetTrackers(const DaemonConfig& config,
     options.searchBudgetMs = stillImages ? 0.0 : kDaemonSearchBudgetMs;
     options.trackingMode = !stillImages;
     options.fastCheck = t.fastCheck;
+    options.centredProfilesBelowPx = t.centredProfilesBelowPx;
     auto tracker = CheckerboardTracker::create(t.id, spec, options, error);
     if (!tracker) {
       if (error) *error = fmt::format("{}: target {}: {}", config.path, t.id, *error);

@@ -149,6 +149,7 @@ Preset readPreset(const toml::value& root, const std::string& file) {
     readAprilTag(r, p.apriltag);
   }
   top.getBool("fast_check", p.fastCheck);
+  top.getDouble("centred_profiles_below_px", p.centredProfilesBelowPx, 0.0, 10000.0);
   top.getDouble("solve_timeout_s", p.solveTimeoutS, 0.1, 3600);
   if (const toml::value* v = top.find("seed")) {
     if (!v->is_integer() || v->as_integer() < 0) top.fail(*v, "seed", "must be an integer >= 0");

@@ -138,6 +138,8 @@ struct Preset {
   bool sequence = false;
   /// CheckerboardOptions::fastCheck; off lets the detector reach squares under ~12 px (far).
   bool fastCheck = true;
+  /// CheckerboardOptions::centredProfilesBelowPx (the daemon's default unless set).
+  double centredProfilesBelowPx = 12.0;
   double solveTimeoutS = 5;  ///< a sample still solving after this is killed: "timeout"
   uint64_t seed = 1;
   Targets targets;

@@ -426,7 +426,7 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
                "target,lane,ambiguity,ambiguous,tracked,tag_count,err_pos_mm,"
                "false_posed_0,false_raw_0,false_posed_1,false_raw_1,view_angle_deg,"
                "err_range_mm,err_lateral_mm,nees_position,nees_orientation,bound_x_mm,bound_y_mm,"
-               "bound_z_mm,bound_range_mm\n");
+               "bound_z_mm,bound_range_mm,centred_profiles_below_px\n");
   const Realism& re = preset.realism;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
@@ -481,10 +481,11 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
     if (r.boundValid) {
       const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> c(r.positionBound);
       const PositionBoundMm b = positionBoundMm(c, s.truth.positionM);
-      std::fprintf(f, ",%.6f,%.6f,%.6f,%.6f\n", b.x, b.y, b.z, b.range);
+      std::fprintf(f, ",%.6f,%.6f,%.6f,%.6f", b.x, b.y, b.z, b.range);
     } else {
-      std::fprintf(f, ",,,,\n");
+      std::fprintf(f, ",,,,");
     }
+    std::fprintf(f, ",%g\n", preset.centredProfilesBelowPx);
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok && error != nullptr) *error = fmt::format("{}: write failed", path);

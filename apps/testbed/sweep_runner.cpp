@@ -182,6 +182,7 @@ std::unique_ptr<SampleWorker> SampleWorker::create(const Preset& preset, std::st
     case TargetType::kBoard: {
       CheckerboardOptions options;
       options.fastCheck = preset.fastCheck;
+      options.centredProfilesBelowPx = preset.centredProfilesBelowPx;
       w->tracker_ = CheckerboardTracker::create(1, w->board_, options, error);
       if (!w->tracker_) return nullptr;
       break;

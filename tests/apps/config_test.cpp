@@ -66,6 +66,23 @@ TEST(ConfigTest, FastCheckDefaultsOnAndCanBeTurnedOffPerBoard) {
             std::string::npos);
 }
 
+TEST(ConfigTest, CentredProfilesThresholdDefaultsToTwelvePixelsAndRoundTrips) {
+  std::string error;
+  const auto plain = parseConfig(kMinimal, "test.toml", &error);
+  ASSERT_TRUE(plain.has_value()) << error;
+  EXPECT_DOUBLE_EQ(plain->targets[0].centredProfilesBelowPx, 12.0);
+  const auto all = parseConfig(std::string(kMinimal) + "centred_profiles_below_px = 10000.0\n",
+                               "t.toml", &error);
+  ASSERT_TRUE(all.has_value()) << error;
+  EXPECT_DOUBLE_EQ(all->targets[0].centredProfilesBelowPx, 10000.0);
+  const auto back = parseConfig(formatConfig(*all), "b.toml", &error);
+  ASSERT_TRUE(back.has_value()) << error;
+  EXPECT_DOUBLE_EQ(back->targets[0].centredProfilesBelowPx, 10000.0);
+  EXPECT_NE(errorOf(std::string(kMinimal) + "centred_profiles_below_px = -1.0\n")
+                .find("centred_profiles_below_px"),
+            std::string::npos);
+}
+
 TEST(ConfigTest, UnknownKeyIsRefusedWithItsLine) {
   const std::string e = errorOf(std::string(kMinimal) + "squaresize_m = 0.005\n");
   EXPECT_NE(e.find("test.toml:7"), std::string::npos) << e;

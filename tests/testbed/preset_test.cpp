@@ -141,6 +141,19 @@ TEST(PresetTest, BadValuesAreRefused) {
   EXPECT_FALSE(parsePreset(std::string(kMinimal) + "board = \"8x6:0.005\"\n", "p", &error));
 }
 
+TEST(PresetTest, CentredProfilesThresholdIsTheDaemonsUnlessSet) {
+  std::string error;
+  const auto plain = parsePreset(kMinimal, "p", &error);
+  ASSERT_TRUE(plain) << error;
+  EXPECT_DOUBLE_EQ(plain->centredProfilesBelowPx, 12.0);
+  const std::string head = "centred_profiles_below_px = ";
+  const auto all = parsePreset(head + "10000.0\n" + kMinimal, "p", &error);
+  ASSERT_TRUE(all) << error;
+  EXPECT_DOUBLE_EQ(all->centredProfilesBelowPx, 10000.0);
+  EXPECT_FALSE(parsePreset(head + "-3.0\n" + kMinimal, "p", &error));
+  EXPECT_NE(error.find("centred_profiles_below_px"), std::string::npos) << error;
+}
+
 TEST(PresetTest, ExpandsTheGridInOrderWithTruthAtTheRequestedPlace) {
   const auto p = parsePreset(kMinimal, "p", nullptr);
   ASSERT_TRUE(p);

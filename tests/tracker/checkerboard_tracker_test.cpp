@@ -110,6 +110,10 @@ TEST_F(CheckerboardTrackerTest, CreateRefusesInvalidBoardOrOptions) {
   options.maxReprojectionErrorPx = -1;
   EXPECT_EQ(CheckerboardTracker::create(1, board_, options, &error), nullptr);
   EXPECT_NE(error.find("maxReprojectionErrorPx"), std::string::npos) << error;
+  options = {};
+  options.centredProfilesBelowPx = std::nan("");
+  EXPECT_EQ(CheckerboardTracker::create(1, board_, options, &error), nullptr);
+  EXPECT_NE(error.find("centredProfilesBelowPx"), std::string::npos) << error;
   ASSERT_NE(dut_, nullptr);
   EXPECT_EQ(dut_->id(), 7);
   EXPECT_EQ(dut_->kind(), TargetKind::kCheckerboard);

@@ -2,6 +2,7 @@
 // Tests of the grid-line corner refiner on frames from the synthetic camera.
 #include "tracker/grid_refiner.h"
 
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -219,6 +220,39 @@ TEST_F(GridRefinerTest, DefocusBlurDoesNotMoveTheCorners) {
   EXPECT_LT(rms[0], 0.002);
   EXPECT_LT(rms[1], 0.005);
   EXPECT_LT(rms[2], 0.008);
+}
+
+// Squares of ~20 px get the centroid by default (centredBelowPx 12); centred profiles there
+// read the edges better under blur and noise, at about 20 times the cost (bench/tracker_bench).
+TEST_F(GridRefinerTest, CentredProfilesOnNearBoardsReadNoisyEdgesBetter) {
+  GridRefinerOptions everywhere;
+  everywhere.centredBelowPx = std::numeric_limits<double>::infinity();
+  GridRefiner profiles(kNx, kNy, everywhere);
+  const auto truth = render(0.25, {4 * kDeg, -6 * kDeg, 8 * kDeg});
+  cv::Mat level, noisy;
+  image_.convertTo(level, CV_32F, 0.8, 20);
+  cv::GaussianBlur(level, level, cv::Size(), 0.9, 0.9, cv::BORDER_REPLICATE);
+  cv::Mat noise(level.size(), CV_32F);
+  cv::RNG rng(11);
+  double sum[2] = {};
+  constexpr int kDraws = 16;
+  for (int d = 0; d < kDraws; ++d) {
+    rng.fill(noise, cv::RNG::NORMAL, 0, 3.0);
+    cv::Mat(level + noise).convertTo(noisy, CV_8U);
+    auto centroid = perturbed(truth, 0.1);
+    auto profiled = centroid;
+    ASSERT_TRUE(dut_.refine(noisy, camera_, centroid)) << d;
+    ASSERT_TRUE(profiles.refine(noisy, camera_, profiled)) << d;
+    sum[0] += std::pow(rmsError(centroid, truth), 2);
+    sum[1] += std::pow(rmsError(profiled, truth), 2);
+  }
+  const double centroidRms = std::sqrt(sum[0] / kDraws);
+  const double profileRms = std::sqrt(sum[1] / kDraws);
+  std::printf(
+      "[  figures ] corner RMS at 0.25 m, blur 0.9 px, noise 3 levels, %d draws: "
+      "centroid %.4f px, centred profiles %.4f px\n",
+      kDraws, centroidRms, profileRms);
+  EXPECT_LT(profileRms, 0.9 * centroidRms);
 }
 
 TEST_F(GridRefinerTest, LeavesCornersAloneWhenTheyAreNotOnTheBoard) {
