@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <vector>
 
 #include "apps/testbed/preset.h"
 #include "apps/testbed/sweep_report.h"
@@ -54,20 +56,30 @@ Scatter scatter(SampleWorker& worker, Sample sample, int seeds) {
   return out;
 }
 
-TEST(PoseBoundTest, TrackerErrorsLieAboveTheBoundAndWithinThreeTimesIt) {
+// The sweep's own worker on kPreset: 36 places at 0.7 m, realistic.
+class PoseBoundTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string error;
+    auto preset = parsePreset(kPreset, "bound", &error);
+    ASSERT_TRUE(preset) << error;
+    worker = SampleWorker::create(*preset, &error);
+    ASSERT_TRUE(worker) << error;
+    samples = expandPreset(*preset, worker->camera(), worker->board());
+    ASSERT_EQ(samples.size(), 36u);
+  }
+
+  std::unique_ptr<SampleWorker> worker;
+  std::vector<Sample> samples;
+};
+
+TEST_F(PoseBoundTest, TrackerErrorsLieAboveTheBoundAndWithinThreeTimesIt) {
   // 0.7 m under the realistic profile, where the x target is missed: at the frame's right edge
   // (sample 11) and near its centre (sample 14). The tracker is unbiased to well under its
   // scatter here, so its mean squared range error over 40 noise draws must be at least the
   // bound's variance (40 draws: the ratio of a variance to its estimate is within 0.5-1.6 at
   // 99.8 %); the fifth stop measured it 1.9-2.3 times the bound in RMS, so 3 times catches a
   // bound that claims too much.
-  std::string error;
-  auto preset = parsePreset(kPreset, "bound", &error);
-  ASSERT_TRUE(preset) << error;
-  auto worker = SampleWorker::create(*preset, &error);
-  ASSERT_TRUE(worker) << error;
-  const auto samples = expandPreset(*preset, worker->camera(), worker->board());
-  ASSERT_EQ(samples.size(), 36u);
   for (int index : {11, 14}) {
     const Scatter s = scatter(*worker, samples[index], 40);
     ASSERT_EQ(s.found, 40) << index;
@@ -79,17 +91,11 @@ TEST(PoseBoundTest, TrackerErrorsLieAboveTheBoundAndWithinThreeTimesIt) {
   }
 }
 
-TEST(PoseBoundTest, TheEstimatorThatAttainsItRecoversAKnownOffset) {
+TEST_F(PoseBoundTest, TheEstimatorThatAttainsItRecoversAKnownOffset) {
   // The bound's own scale, checked without our tracker: frames rendered 0.05 mm right of and
   // 0.4 mm beyond the truth, under 40 draws of noise, through the linearised maximum-likelihood
   // step from the truth (PoseBound::step). Its mean must be the offset (a wrong pixel Jacobian
   // or a wrong lens model scales it) and its scatter the bound (a wrong noise model changes it).
-  std::string error;
-  auto preset = parsePreset(kPreset, "bound", &error);
-  ASSERT_TRUE(preset) << error;
-  auto worker = SampleWorker::create(*preset, &error);
-  ASSERT_TRUE(worker) << error;
-  const auto samples = expandPreset(*preset, worker->camera(), worker->board());
   for (int index : {11, 14}) {
     Sample truth = samples[index];
     ASSERT_EQ(worker->render(truth), 0);
@@ -125,7 +131,7 @@ TEST(PoseBoundTest, TheEstimatorThatAttainsItRecoversAKnownOffset) {
   }
 }
 
-TEST(PoseBoundTest, NoiseVarianceScalesTheBoundExactly) {
+TEST(PoseBoundScaleTest, NoiseVarianceScalesTheBoundExactly) {
   // With read noise only, every pixel's variance is sigma^2 + 1/12: the bound's covariance
   // scales with it, exactly.
   std::string error;
@@ -150,15 +156,9 @@ TEST(PoseBoundTest, NoiseVarianceScalesTheBoundExactly) {
   }
 }
 
-TEST(PoseBoundTest, ANearerBoardIsBoundMoreTightly) {
+TEST_F(PoseBoundTest, ANearerBoardIsBoundMoreTightly) {
   // Range error from the board's apparent size goes as distance^2 / size^... roughly d^3 for a
   // fixed board: halving the distance must tighten the range bound by well over 4 times.
-  std::string error;
-  auto preset = parsePreset(kPreset, "bound", &error);
-  ASSERT_TRUE(preset) << error;
-  auto worker = SampleWorker::create(*preset, &error);
-  ASSERT_TRUE(worker) << error;
-  const auto samples = expandPreset(*preset, worker->camera(), worker->board());
   Sample far = samples[14];
   Sample near = far;
   near.truth.positionM *= 0.5;
