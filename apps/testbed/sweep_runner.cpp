@@ -2,8 +2,6 @@
 // Renders and solves a preset's samples, in parallel worker processes with a timeout per sample.
 #include "apps/testbed/sweep_runner.h"
 
-#include "apps/testbed/pose_bound.h"
-
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -18,6 +16,8 @@
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
+
+#include "apps/testbed/pose_bound.h"
 
 namespace edgetrack::testbed {
 namespace {
