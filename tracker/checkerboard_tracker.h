@@ -48,7 +48,7 @@ struct CheckerboardOptions {
   /// wider ones the centroid. 12 keeps a tracked frame near 0.1 ms; a larger value (1e4: every
   /// board) lowers the error of near boards under blur and noise by 13-37 % for ~0.7 ms more a
   /// refinement on squares of ~15 px.
-  double centredProfilesBelowPx = 12.0;
+  double centredProfilesBelowPx = GridRefinerOptions{}.centredBelowPx;
   /// Once found, refine the board where the last poses predict it instead of searching the
   /// whole frame; the full search runs only when that fails. Allocation-free.
   bool trackingMode = true;

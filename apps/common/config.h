@@ -79,7 +79,8 @@ struct TargetConfig {
   bool fastCheck = true;
   /// CheckerboardOptions::centredProfilesBelowPx: grid lines closer than this many pixels get
   /// centred edge profiles. 12 (default): boards beyond ~0.4 m; 10000: every board, 13-37 % less
-  /// error on near boards under blur and noise, ~0.7 ms more per tracked frame.
+  /// error on near boards under blur and noise, ~0.7 ms more per tracked frame. Kept equal to
+  /// CheckerboardOptions' default (config_test checks it) so that this header needs no tracker.
   double centredProfilesBelowPx = 12.0;
   // kind = "apriltag": one tag
   TagFamily family = TagFamily::kTag36h11;

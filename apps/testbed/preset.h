@@ -16,6 +16,7 @@
 #include "sim_source/sensor_model.h"
 #include "tracker/apriltag.h"
 #include "tracker/board.h"
+#include "tracker/checkerboard_tracker.h"
 
 namespace edgetrack::testbed {
 
@@ -139,7 +140,7 @@ struct Preset {
   /// CheckerboardOptions::fastCheck; off lets the detector reach squares under ~12 px (far).
   bool fastCheck = true;
   /// CheckerboardOptions::centredProfilesBelowPx (the daemon's default unless set).
-  double centredProfilesBelowPx = 12.0;
+  double centredProfilesBelowPx = CheckerboardOptions{}.centredProfilesBelowPx;
   double solveTimeoutS = 5;  ///< a sample still solving after this is killed: "timeout"
   uint64_t seed = 1;
   Targets targets;

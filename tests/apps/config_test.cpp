@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tracker/checkerboard_tracker.h"
+
 namespace edgetrack {
 namespace {
 
@@ -71,6 +73,8 @@ TEST(ConfigTest, CentredProfilesThresholdDefaultsToTwelvePixelsAndRoundTrips) {
   const auto plain = parseConfig(kMinimal, "test.toml", &error);
   ASSERT_TRUE(plain.has_value()) << error;
   EXPECT_DOUBLE_EQ(plain->targets[0].centredProfilesBelowPx, 12.0);
+  EXPECT_DOUBLE_EQ(plain->targets[0].centredProfilesBelowPx,
+                   CheckerboardOptions{}.centredProfilesBelowPx);
   const auto all = parseConfig(std::string(kMinimal) + "centred_profiles_below_px = 10000.0\n",
                                "t.toml", &error);
   ASSERT_TRUE(all.has_value()) << error;
