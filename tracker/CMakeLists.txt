@@ -2,7 +2,7 @@
 # Checkerboard and AprilTag detection and PnP: gray frames in, target poses out.
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 add_library(edgetrack_tracker STATIC camera_file.cpp board.cpp target_tracker.cpp grid_refiner.cpp edge_profile.cpp board_locator.cpp pose_solver.cpp distortion.cpp
-                                     checkerboard_tracker.cpp tracker.cpp apriltag_family.cpp
+                                     checkerboard_detector.cpp checkerboard_tracker.cpp tracker.cpp apriltag_family.cpp
                                      apriltag_detector.cpp apriltag_refine.cpp apriltag_pose.cpp
                                      apriltag_tracker.cpp tag_bundle_tracker.cpp
                                      tag_target.cpp)

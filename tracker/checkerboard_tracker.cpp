@@ -3,6 +3,7 @@
 #include "tracker/checkerboard_tracker.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -170,11 +171,9 @@ bool findInRegions(const cv::Mat& gray, const BoardSpec& board, std::vector<cv::
   return false;
 }
 
-// The full search: OpenCV's detector, cornerSubPix, then the board frame's canonical order.
-// Free of the tracker's state, so the asynchronous search can run it on its own copies.
-bool findCanonicalCorners(const cv::Mat& gray, const BoardSpec& board,
-                          const CheckerboardOptions& options, std::vector<cv::Point2f>& corners,
-                          std::vector<cv::Point2f>& canonical) {
+// OpenCV's detector (CheckerboardOptions::detector kOpenCv): the corners in its own order.
+bool findWithOpenCv(const cv::Mat& gray, const BoardSpec& board, const CheckerboardOptions& options,
+                    std::vector<cv::Point2f>& corners) {
   const int nx = board.innerCornersX;
   const int ny = board.innerCornersY;
   // FAST_CHECK rejects frames without a board in a few ms instead of ~150 ms.
@@ -182,7 +181,7 @@ bool findCanonicalCorners(const cv::Mat& gray, const BoardSpec& board,
                     (options.fastCheck ? cv::CALIB_CB_FAST_CHECK : 0);
   corners.clear();
   // Without the fast check, the bounded look first: OpenCV's search of the whole frame runs
-  // for seconds on noisy frames (FACTS.md), the regions' for tens of milliseconds.
+  // for seconds on noisy frames, the regions' for tens of milliseconds.
   const bool inRegion = !options.fastCheck && findInRegions(gray, board, corners);
   if (!inRegion && !cv::findChessboardCorners(gray, cv::Size(nx, ny), corners, flags)) {
     // Without the fast check, a second look at twice the size: OpenCV's quads need squares of
@@ -198,17 +197,38 @@ bool findCanonicalCorners(const cv::Mat& gray, const BoardSpec& board,
     for (cv::Point2f& c : corners)
       c = (c + cv::Point2f(0.5f, 0.5f)) * 0.5f - cv::Point2f(0.5f, 0.5f);
   }
-  if (corners.size() != static_cast<std::size_t>(nx * ny)) return false;
+  return true;
+}
 
-  // The window must stay inside the four squares around each corner, so it scales with the
-  // smallest spacing the board shows (foreshortened or far boards have small squares).
-  const double minSpacing = gridLineSpacing(corners, nx, ny);
+// cornerSubPix on every corner. The window must stay inside the four squares around each
+// corner, so it scales with the smallest spacing the board shows (foreshortened or far boards
+// have small squares). False when the corners are too close for any window.
+bool subPixel(const cv::Mat& gray, const BoardSpec& board, const CheckerboardOptions& options,
+              std::vector<cv::Point2f>& corners) {
+  const double minSpacing = gridLineSpacing(corners, board.innerCornersX, board.innerCornersY);
   if (!std::isfinite(minSpacing) || minSpacing < 2) return false;
   const int half =
       std::clamp(static_cast<int>(std::lround(options.subPixWindowFraction * minSpacing)),
                  options.minSubPixHalfWindow, options.maxSubPixHalfWindow);
   cv::cornerSubPix(gray, corners, cv::Size(half, half), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+  return true;
+}
+
+// The full search: the detector, then the board frame's canonical order; OpenCV's corners get
+// cornerSubPix first (ours are refined by the caller, see refineFound). Free of the tracker's
+// state, so the asynchronous search can run it with its own detector and copies.
+bool findCanonicalCorners(const cv::Mat& gray, const BoardSpec& board,
+                          const CheckerboardOptions& options, CheckerboardDetector& detector,
+                          const SearchStop& stop, std::vector<cv::Point2f>& corners,
+                          std::vector<cv::Point2f>& canonical) {
+  if (options.detector == BoardDetector::kSaddle) {
+    if (detector.detect(gray, corners, stop) != DetectStatus::kFound) return false;
+  } else if (!findWithOpenCv(gray, board, options, corners) ||
+             corners.size() != static_cast<std::size_t>(board.cornerCount()) ||
+             !subPixel(gray, board, options, corners)) {
+    return false;
+  }
   return canonicaliseCorners(gray, board, options.minColourContrast, corners, canonical);
 }
 
@@ -229,6 +249,10 @@ struct CheckerboardTracker::Search {
   std::vector<cv::Point2f> corners;
   std::vector<cv::Point2f> canonical;
   bool found = false;
+  // Where our detector stops: no search keeps a core busy long after its frame.
+  std::chrono::steady_clock::time_point deadline;
+  std::atomic<bool> stop{false};
+  std::unique_ptr<CheckerboardDetector> detector;
 
   static void run(std::shared_ptr<Search> self) {
     std::unique_lock lock(self->mutex);
@@ -239,7 +263,8 @@ struct CheckerboardTracker::Search {
       lock.unlock();
       bool ok = false;
       try {
-        ok = findCanonicalCorners(self->image, self->board, self->options, self->corners,
+        ok = findCanonicalCorners(self->image, self->board, self->options, *self->detector,
+                                  SearchStop{self->deadline, &self->stop}, self->corners,
                                   self->canonical);
       } catch (const std::exception&) {
         ok = false;  // a pathological image: not found
@@ -258,6 +283,7 @@ CheckerboardTracker::~CheckerboardTracker() {
   {
     std::unique_lock lock(search_->mutex);
     search_->quit = true;
+    search_->stop = true;
     search_->wake.notify_all();
     // An ordinary search ends within milliseconds: wait for it, so that the process does not exit
     // with OpenCV still running on another thread.
@@ -324,7 +350,8 @@ CheckerboardTracker::CheckerboardTracker(uint16_t id, const BoardSpec& board,
       options_(options),
       objectPoints_(board.objectPoints()),
       refiner_(board.innerCornersX, board.innerCornersY,
-               GridRefinerOptions{.centredBelowPx = options.centredProfilesBelowPx}) {
+               GridRefinerOptions{.centredBelowPx = options.centredProfilesBelowPx}),
+      detector_(board.innerCornersX, board.innerCornersY) {
   const auto n = static_cast<std::size_t>(board.cornerCount());
   for (const cv::Point3f& p : objectPoints_) {
     targetPoints_.emplace_back(p.x, p.y, p.z);
@@ -335,6 +362,8 @@ CheckerboardTracker::CheckerboardTracker(uint16_t id, const BoardSpec& board,
     search_ = std::make_shared<Search>();
     search_->board = board_;
     search_->options = options_;
+    search_->detector =
+        std::make_unique<CheckerboardDetector>(board.innerCornersX, board.innerCornersY);
     search_->corners.reserve(n);
     search_->canonical.reserve(n);
     thread_ = std::thread(&Search::run, search_);
@@ -428,13 +457,33 @@ bool CheckerboardTracker::track(const cv::Mat& gray, const CameraModel& camera,
 bool CheckerboardTracker::detect(const cv::Mat& gray, const CameraModel& camera,
                                  TargetObservation& out) {
   if (!frameFits(gray, camera, out)) return false;
-  if (!findCanonicalCorners(gray, board_, options_, corners_, canonical_)) return false;
+  if (!findCanonicalCorners(gray, board_, options_, detector_, SearchStop{}, corners_,
+                            canonical_)) {
+    return false;
+  }
+  refineFound(gray, camera, out);
+  return solve(camera, nullptr, out);
+}
+
+void CheckerboardTracker::refineFound(const cv::Mat& gray, const CameraModel& camera,
+                                      TargetObservation& out) {
+  if (options_.detector == BoardDetector::kSaddle) {
+    // Our detector's corners are within ~1 px: the grid refiner takes them as tracking mode
+    // takes a prediction. cornerSubPix only where the lines cannot be fitted from there: its
+    // window, on the thin squares of a steep board, is pulled by the next grid line.
+    const double spacing = gridLineSpacing(canonical_, board_.innerCornersX, board_.innerCornersY);
+    if (options_.gridRefinement &&
+        refiner_.refine(gray, camera, canonical_, nullptr, 0.45 * spacing)) {
+      out.flags |= obsflags::kGridRefined;
+      return;
+    }
+    if (!subPixel(gray, board_, options_, canonical_)) return;
+  }
   // cornerSubPix leaves ~0.05 px per corner; fitting whole grid lines takes that to ~0.001 px on
   // clean frames. When the lines cannot be fitted the cornerSubPix corners stand.
   if (options_.gridRefinement && refiner_.refine(gray, camera, canonical_)) {
     out.flags |= obsflags::kGridRefined;
   }
-  return solve(camera, nullptr, out);
 }
 
 bool CheckerboardTracker::frameFits(const cv::Mat& gray, const CameraModel& camera,
@@ -456,6 +505,10 @@ bool CheckerboardTracker::searchBounded(const cv::Mat& gray, const CameraModel& 
   bool sameFrame = false;
   if (search.state == Search::kIdle) {
     gray.copyTo(search.image);  // allocates on the first search only: same size every time
+    // A search that overruns this frame's budget runs on beside the pipeline for at most one
+    // more budget (its result then seeds the next frame) and is stopped there.
+    search.deadline =
+        deadline + std::chrono::microseconds(static_cast<int64_t>(options_.searchBudgetMs * 1000));
     search.state = Search::kQueued;
     search.wake.notify_all();
     search.wake.wait_until(lock, deadline, [&] { return search.state == Search::kDone; });
@@ -472,9 +525,7 @@ bool CheckerboardTracker::searchBounded(const cv::Mat& gray, const CameraModel& 
   lock.unlock();
   if (!found) return false;
   if (sameFrame) {
-    if (options_.gridRefinement && refiner_.refine(gray, camera, canonical_)) {
-      out.flags |= obsflags::kGridRefined;
-    }
+    refineFound(gray, camera, out);
   } else {
     // The corners are from an older frame: use them as tracking mode uses a prediction.
     const double minSpacing =

@@ -12,11 +12,15 @@
 #include <opencv2/core/mat.hpp>
 
 #include "tracker/board.h"
+#include "tracker/checkerboard_detector.h"
 #include "tracker/grid_refiner.h"
 #include "tracker/pose_solver.h"
 #include "tracker/target_tracker.h"
 
 namespace edgetrack {
+
+/// Which detector a full search uses (CheckerboardOptions::detector).
+enum class BoardDetector : uint8_t { kSaddle, kOpenCv };
 
 struct CheckerboardOptions {
   /// Above this RMS reprojection error (pixels) the pose is refused (kHighReprojection).
@@ -32,15 +36,18 @@ struct CheckerboardOptions {
   double subPixWindowFraction = 0.4;
   int minSubPixHalfWindow = 2;   ///< pixels
   int maxSubPixHalfWindow = 11;  ///< pixels
-  /// CALIB_CB_FAST_CHECK: a frame without the board costs 5-15 ms instead of 130-190 ms (1080p).
-  /// Its price: it rejects boards whose squares are smaller than about 12 px in the image (the
-  /// 9x6, 5 mm board beyond ~0.37 m on the 1080p, 60-degree camera). Off, the full search first
-  /// looks where clusters of X-junctions are (locateBoards, ~40 ms a 1080p frame), each region
-  /// warped to squares of ~12 px (findChessboardCornersSB, then findChessboardCorners): boards of
-  /// 4.7 px squares (1 m), under sensor noise and clutter, and foreshortened to 70 degrees and
-  /// beyond, in tens of milliseconds. Only when that finds none does it search the whole frame,
-  /// then once more at twice the size: a frame without the board costs all three (the whole-frame
-  /// looks are unbounded under noise, FACTS.md: give the target a searchBudgetMs).
+  /// The full search's detector. kSaddle, the default: CheckerboardDetector, a few milliseconds
+  /// on any 1080p frame, board or not, stopped at the search's deadline; squares down to ~4 px
+  /// (the 5 mm board to ~1 m on a 1080p, 60-degree camera), noisy, foreshortened past 75
+  /// degrees. kOpenCv: cv::findChessboardCorners, kept for comparison (see fastCheck); it cannot
+  /// be stopped once started.
+  BoardDetector detector = BoardDetector::kSaddle;
+  /// kOpenCv only. CALIB_CB_FAST_CHECK: a frame without the board costs 5-15 ms instead of
+  /// 130-190 ms (1080p), but boards whose squares are under ~12 px in the image are rejected (the
+  /// 9x6, 5 mm board beyond ~0.37 m). Off, the search first looks where clusters of X-junctions
+  /// are (locateBoards, ~40 ms a 1080p frame), each region warped to squares of ~12 px
+  /// (findChessboardCornersSB, then findChessboardCorners), then the whole frame, then once more
+  /// at twice the size: a frame without the board costs all three, unbounded under noise.
   bool fastCheck = true;
   /// Refine the corners by fitting the board's grid lines (GridRefiner); off: cornerSubPix only.
   bool gridRefinement = true;
@@ -54,18 +61,19 @@ struct CheckerboardOptions {
   bool trackingMode = true;
   /// Most milliseconds a frame waits for the full search; 0: wait for it however long it takes.
   /// With a budget the search runs on a worker thread: a frame it overruns gets no pose (flag
-  /// kSearchPending) instead of stalling the pipeline (OpenCV's search has taken minutes on
-  /// single noisy frames), and its late result seeds the next frame like a tracking prediction.
+  /// kSearchPending) instead of stalling the pipeline, and its late result seeds the next frame
+  /// like a tracking prediction. kSaddle stops a search one more budget after its frame's
+  /// deadline; OpenCV's cannot be stopped (it has taken minutes on single noisy frames).
   double searchBudgetMs = 0;
 
   /// Empty if usable, else the first bad field.
   std::string validate() const;
 };
 
-/// Detects a BoardSpec board with cv::findChessboardCorners (fast check on, so a frame without
-/// the board costs milliseconds), refines corners, orders them in the board frame of board.h
-/// (resolving OpenCV's 180-degree ordering flips by image handedness and square colour) and solves
-/// the pose. Not thread-safe: it reuses its buffers across frames.
+/// Detects a BoardSpec board (CheckerboardDetector, or OpenCV's detector), refines corners, orders
+/// them in the board frame of board.h (resolving OpenCV's 180-degree ordering flips by image
+/// handedness and square colour) and solves the pose. Not thread-safe: it reuses its buffers across
+/// frames.
 class CheckerboardTracker : public TargetTracker {
  public:
   /// Returns nullptr and sets *error (if non-null) when `board` or `options` is invalid.
@@ -102,6 +110,8 @@ class CheckerboardTracker : public TargetTracker {
   /// The full search on the worker, waiting for it until `deadline` at most.
   bool searchBounded(const cv::Mat& gray, const CameraModel& camera,
                      std::chrono::steady_clock::time_point deadline, TargetObservation& out);
+  /// The full search's corners (canonical_) to sub-pixel: the grid refiner, cornerSubPix.
+  void refineFound(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out);
   bool frameFits(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) const;
   /// Tracking mode: refines the corners predicted from the last poses; false when the board is
   /// not where it was predicted (the caller then searches). Does not allocate.
@@ -125,6 +135,7 @@ class CheckerboardTracker : public TargetTracker {
   std::vector<Eigen::Vector3d> targetPoints_;    // objectPoints_ in double, for refinePose
   std::vector<Eigen::Vector2d> normalised_;
   GridRefiner refiner_;
+  CheckerboardDetector detector_;
   // Tracking state: the last found poses, for the prediction of the next frame.
   bool tracking_ = false;
   bool havePrevious_ = false;

@@ -555,10 +555,13 @@ namespace {
 
 class BoundedSearchTest : public CheckerboardTrackerTest {
  protected:
-  // A 1 ms budget: no 1080p full search fits in it, so every search overruns.
-  std::unique_ptr<CheckerboardTracker> makeBounded(double budgetMs) {
+  // With a 1 ms budget no 1080p full search fits, so every search overruns. OpenCV's detector
+  // cannot be stopped, so its late result always comes: the overrun machinery is tested on it.
+  std::unique_ptr<CheckerboardTracker> makeBounded(
+      double budgetMs, BoardDetector detector = BoardDetector::kOpenCv) {
     CheckerboardOptions options;
     options.searchBudgetMs = budgetMs;
+    options.detector = detector;
     return make(options);
   }
   static void waitForSearch(const CheckerboardTracker& t) {
@@ -602,6 +605,23 @@ TEST_F(BoundedSearchTest, FramesDuringARunningSearchAreNotPosedAndStartNoSecondS
     EXPECT_TRUE(o.flags & obsflags::kSearchPending);
   }
   waitForSearch(*dut);
+}
+
+TEST_F(BoundedSearchTest, OurDetectorIsStoppedOneBudgetAfterItsFrame) {
+  // A budget far under the search's cost: the frame is not posed, and the search stops by
+  // itself (a search left running would keep searchPending() true for good).
+  auto dut = makeBounded(0.01, BoardDetector::kSaddle);
+  const cv::Mat image = renderBoard(board_, pathPose(board_, 0), camera_);
+  TargetObservation o;
+  for (int frame = 0; frame < 3; ++frame) {
+    dut->process(image, camera_, o);
+    EXPECT_FALSE(o.found);
+    waitForSearch(*dut);
+  }
+  // Given the time, the same tracker finds the board: the stop was the budget's doing.
+  auto generous = makeBounded(60000, BoardDetector::kSaddle);
+  generous->process(image, camera_, o);
+  EXPECT_TRUE(o.found);
 }
 
 TEST_F(BoundedSearchTest, AGenerousBudgetBehavesLikeTheSynchronousSearch) {
