@@ -9,7 +9,14 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build=${EDGETRACK_BUILD_DIR:-$root/build}
 seconds=${DEMO_SECONDS:-20}
 config=${DEMO_CONFIG:-$root/config/demo.toml}
-bash "$root/tools/build.sh"
+# Only the two programs the demo runs are built. A new build folder is configured without the tests
+# and benchmarks (a shorter configure); tools/test.sh turns them back on in the same folder.
+if [ -f "$build/build.ninja" ]; then
+  bash "$root/tools/build.sh" -- edgetrackd edgetrack
+else
+  bash "$root/tools/build.sh" -DEDGETRACK_BUILD_TESTS=OFF -DEDGETRACK_BUILD_BENCHMARKS=OFF \
+    -- edgetrackd edgetrack
+fi
 exec bash "$root/tools/netns-run.sh" bash -c '
   build=$1 config=$2 seconds=$3
   "$build/apps/edgetrackd" --config "$config" &
