@@ -15,8 +15,14 @@ endif()
 option(EDGETRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(EDGETRACK_BUILD_TESTS "Build the test suite" ON)
 option(EDGETRACK_BUILD_BENCHMARKS "Build the benchmarks (bench/)" ON)
+# Warnings are errors in the project's own builds (tools/test.sh, hence CI), not in every user's:
+# another compiler version's new warning must not stop someone building a release.
+option(EDGETRACK_WERROR "Treat compiler warnings as errors" OFF)
 
-add_compile_options(-Wall -Wextra -Wshadow -Werror)
+add_compile_options(-Wall -Wextra -Wshadow)
+if(EDGETRACK_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(EDGETRACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

@@ -147,7 +147,10 @@ int V4l2Source::negotiate() {
   if (f.fmt.pix.pixelformat != want) {
     std::string offered;
     for (const V4l2FormatInfo& fi : device_->enumerateFormats()) {
-      offered += (offered.empty() ? "" : " ") + fourccToString(fi.fourcc);
+      // Appended in two steps: `"" + std::string&&` inlines to an insert at 0 that GCC 12 at -O3
+      // misreads as an overlapping memcpy (a false -Wrestrict).
+      if (!offered.empty()) offered += ' ';
+      offered += fourccToString(fi.fourcc);
     }
     return fail(-EINVAL, "the driver does not stream " + fourccToString(want) + " (it gave " +
                              fourccToString(f.fmt.pix.pixelformat) + "; it offers " + offered +
