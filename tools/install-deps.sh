@@ -5,7 +5,7 @@
 set -euo pipefail
 
 pkgs=(
-  build-essential cmake pkg-config ninja-build
+  build-essential cmake pkg-config ninja-build clang-format  # clang-format: tools/test.sh
   libopencv-dev libopencv-contrib-dev
   libapriltag-dev
   liblcm-dev liblcm-bin liblcm-java default-jdk-headless

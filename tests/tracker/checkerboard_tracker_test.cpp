@@ -387,8 +387,8 @@ TEST_F(CheckerboardTrackerTest, NoBoardIsQuicklyNotFound) {
   cv::rectangle(image, {400, 300, 500, 300}, cv::Scalar(200), cv::FILLED);
   cv::circle(image, {1400, 600}, 150, cv::Scalar(40), cv::FILLED);
   keepLargeAllocationsOnTheHeap();
-  // The first call in a process pays OpenCV's one-time initialisation; time the steady state,
-  // best of three so that a busy build machine does not fail the test.
+  // The first call in a process pays OpenCV's one-time initialisation; the figure printed is the
+  // steady state's, best of three (a figure only: timings are asserted in benchmarks).
   EXPECT_FALSE(track(image).found);
   double bestUs = 1e12;
   for (int i = 0; i < 3; ++i) {
@@ -398,10 +398,6 @@ TEST_F(CheckerboardTrackerTest, NoBoardIsQuicklyNotFound) {
     bestUs = std::min(bestUs, o.processingUs);
   }
   std::printf("[  figures ] no board: %.1f ms\n", bestUs / 1e3);
-  // FAST_CHECK keeps this to milliseconds; without it OpenCV takes ~150 ms here.
-  if (!kSanitized) {
-    EXPECT_LT(bestUs, 60e3);
-  }
 }
 
 TEST_F(CheckerboardTrackerTest, SteadyStateTimePerFrame) {
@@ -419,9 +415,6 @@ TEST_F(CheckerboardTrackerTest, SteadyStateTimePerFrame) {
   }
   std::printf("[  figures ] board found, 1080p: best %.1f ms, mean %.1f ms\n", bestUs / 1e3,
               sumUs / kFrames / 1e3);
-  if (!kSanitized) {
-    EXPECT_LT(bestUs, 60e3);
-  }
 }
 
 TEST_F(CheckerboardTrackerTest, DegenerateImagesAreNotFound) {
