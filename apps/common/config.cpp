@@ -20,6 +20,7 @@
 #include "apps/common/toml_reader.h"
 
 #include "tracker/board.h"
+#include "transport/lcm_url.h"
 
 namespace edgetrack {
 namespace {
@@ -340,6 +341,8 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
   if (const toml::value* l = top.find("lcm")) {
     TableReader r(*l, "lcm", file);
     r.getString("url", c.lcm.url);
+    if (const std::string why = lcmUrlProblem(c.lcm.url, LcmUrlUse::kPublish); !why.empty())
+      r.fail(*r.find("url"), "url", why);
     r.getString("pose_channel", c.lcm.poseChannel);
     r.getString("status_channel", c.lcm.statusChannel);
     r.getString("truth_channel", c.lcm.truthChannel);

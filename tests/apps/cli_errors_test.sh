@@ -68,6 +68,13 @@ expect_in "$tmp/err" "syntax.toml" "syntax error names the file"
 expect_exit 78 "missing file refused" -- "$EDGETRACKD" --config "$tmp/nonexistent.toml"
 expect_in "$tmp/err" "cannot open" "missing file explained"
 
+f=$(conf url "$good"'[lcm]
+url = "udpm://239.255.76.67:7667?tll=1"
+')
+expect_exit 78 "bad LCM url refused by --check-config" -- "$EDGETRACKD" --check-config "$f"
+expect_in "$tmp/err" 'url.toml:6: lcm.url: "udpm://239.255.76.67:7667?tll=1": unknown udpm option' \
+  "bad LCM url named with its line"
+
 expect_exit 64 "no --config is a usage error" -- "$EDGETRACKD"
 
 expect_exit 0 "--version" -- "$EDGETRACKD" --version

@@ -94,6 +94,15 @@ TEST(ConfigTest, UnknownKeyIsRefusedWithItsLine) {
   EXPECT_NE(e.find("unknown key"), std::string::npos) << e;
 }
 
+TEST(ConfigTest, BadLcmUrlIsRefusedWithItsLine) {
+  const std::string e = errorOf(std::string(kMinimal) +
+                                "[lcm]\npose_channel = \"P\"\nurl = \"udpm://10.0.0.1:7667\"\n");
+  EXPECT_NE(e.find("test.toml:9: lcm.url:"), std::string::npos) << e;
+  EXPECT_NE(e.find("multicast address"), std::string::npos) << e;
+  EXPECT_NE(errorOf(std::string(kMinimal) + "[lcm]\nurl = \"bogus\"\n").find("lcm.url"),
+            std::string::npos);
+}
+
 TEST(ConfigTest, UnknownTopLevelTableIsRefused) {
   const std::string e = errorOf(std::string(kMinimal) + "[camrea]\ncalibration = \"x.yaml\"\n");
   EXPECT_NE(e.find("camrea"), std::string::npos) << e;

@@ -12,3 +12,5 @@ edgetrack_add_test(transport_latency_stats_test SOURCES latency_stats_test.cpp
                    LIBS edgetrack_transport LABEL transport)
 edgetrack_add_test(transport_decode_test SOURCES decode_test.cpp LIBS edgetrack_transport
                    LABEL transport)
+edgetrack_add_test(transport_lcm_url_test SOURCES lcm_url_test.cpp LIBS edgetrack_transport
+                   LABEL transport)
