@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <numbers>
 #include <string>
@@ -25,15 +26,21 @@
 #include "edgetrack/lcmt_truth.hpp"
 #include "transport/decode.h"
 #include "transport/lcm_bus.h"
+#include "transport/lcm_url.h"
 #include "transport/status_names.h"
 
 namespace edgetrack {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+// The daemon's default [lcm] url, used when neither --url nor $LCM_DEFAULT_URL says otherwise.
+constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";
+// A daemon publishes status every second and poses at the frame rate: this long without a word
+// means the monitor is listening in the wrong place (or nothing runs), which is worth saying.
+constexpr int64_t kSilenceWarningUs = 3'000'000;
 
 struct MonitorOptions {
-  std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string url;  // empty: $LCM_DEFAULT_URL, else kDefaultUrl
   std::string poseChannel = "EDGETRACK_POSE";
   std::string statusChannel = "EDGETRACK_STATUS";
   std::string truthChannel = "EDGETRACK_TRUTH";
@@ -80,6 +87,18 @@ class Monitor {
   explicit Monitor(const MonitorOptions& options) : o_(options) {}
 
   int run() {
+    // LCM itself reads $LCM_DEFAULT_URL only for an empty URL; the monitor does the same, so one
+    // exported variable points every LCM tool of a shell at the same network.
+    std::string urlSource = "--url";
+    if (o_.url.empty()) {
+      const char* env = std::getenv("LCM_DEFAULT_URL");
+      urlSource = env != nullptr && *env != '\0' ? "LCM_DEFAULT_URL" : "the default";
+      o_.url = env != nullptr && *env != '\0' ? env : kDefaultUrl;
+    }
+    if (const std::string why = lcmUrlProblem(o_.url, LcmUrlUse::kSubscribe); !why.empty()) {
+      std::fprintf(stderr, "edgetrack monitor: %s: %s\n", urlSource.c_str(), why.c_str());
+      return kExitUsage;
+    }
     std::string error;
     auto bus = LcmBus::create(o_.url, &error);
     if (!bus) {
@@ -97,15 +116,18 @@ class Monitor {
       return kExitRuntime;
     }
     if (!o_.json && !o_.quiet) {
-      std::printf("listening on %s: %s %s %s\n", o_.url.c_str(), o_.poseChannel.c_str(),
-                  o_.statusChannel.c_str(), o_.truthChannel.c_str());
+      std::printf("listening on %s (%s): %s %s %s\n", o_.url.c_str(), urlSource.c_str(),
+                  o_.poseChannel.c_str(), o_.statusChannel.c_str(), o_.truthChannel.c_str());
       std::fflush(stdout);
     }
     signal(SIGINT, onSignal);
     signal(SIGTERM, onSignal);
     const int64_t start = monotonicUtime();
+    lastPoseUtime_ = lastStatusUtime_ = start;
     while (!gStop && (o_.count <= 0 || poses_ < o_.count)) {
-      if (o_.timeoutS > 0 && monotonicUtime() - start > o_.timeoutS * 1e6) break;
+      const int64_t now = monotonicUtime();
+      if (o_.timeoutS > 0 && now - start > o_.timeoutS * 1e6) break;
+      warnIfSilent(now);
       const int rc = bus->handleTimeout(100);
       if (rc < 0 && rc != -EINTR) {
         std::fprintf(stderr, "edgetrack monitor: LCM receive failed\n");
@@ -116,6 +138,29 @@ class Monitor {
   }
 
  private:
+  // Once per silence, on stderr (stdout may be a pipe of JSON): nothing at all points at the URL
+  // or the network namespace; status without poses at the targets.
+  void warnIfSilent(int64_t now) {
+    if (now - lastPoseUtime_ < kSilenceWarningUs) {
+      warnedSilence_ = false;
+      return;
+    }
+    if (warnedSilence_) return;
+    warnedSilence_ = true;
+    const double seconds = (now - lastPoseUtime_) / 1e6;
+    if (now - lastStatusUtime_ >= kSilenceWarningUs) {
+      std::fprintf(stderr,
+                   "edgetrack monitor: no message on %s for %.0f s: is edgetrackd running, and on "
+                   "this LCM URL (%s) and in this network namespace?\n",
+                   o_.poseChannel.c_str(), seconds, o_.url.c_str());
+    } else {
+      std::fprintf(stderr,
+                   "edgetrack monitor: no message on %s for %.0f s, but %s arrives: edgetrackd "
+                   "runs and finds no target\n",
+                   o_.poseChannel.c_str(), seconds, o_.statusChannel.c_str());
+    }
+  }
+
   struct TruthEntry {
     int64_t sequence = -1;
     int32_t targetId = -1;
@@ -147,6 +192,7 @@ class Monitor {
       ++malformed_;
       return;
     }
+    lastStatusUtime_ = monotonicUtime();
     if (o_.quiet) return;
     if (o_.json) {
       printJson({{"type", "status"},
@@ -202,6 +248,7 @@ class Monitor {
     ++poses_;
     if (firstUtime_ == 0) firstUtime_ = now;
     lastUtime_ = now;
+    lastPoseUtime_ = now;
     arrivals_[arrivalNext_++ % arrivals_.size()] = now;
     // Both stamps are CLOCK_MONOTONIC of one host: valid when monitor and daemon share it.
     const double latencyMs = (now - p.available_utime) / 1e3;
@@ -317,6 +364,9 @@ class Monitor {
   long malformed_ = 0;
   int64_t firstUtime_ = 0;
   int64_t lastUtime_ = 0;
+  int64_t lastPoseUtime_ = 0;
+  int64_t lastStatusUtime_ = 0;
+  bool warnedSilence_ = false;
   std::array<TruthEntry, 256> truths_{};
   std::size_t truthNext_ = 0;
   std::array<int64_t, 32> arrivals_{};
@@ -333,7 +383,8 @@ CommandRunner addMonitorCommand(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("monitor",
                                      "subscribe to edgetrackd and print poses, rate, "
                                      "latency and the error against ground truth");
-  sub->add_option("--url", options->url, "LCM URL")->capture_default_str();
+  sub->add_option("--url", options->url,
+                  fmt::format("LCM URL (default: $LCM_DEFAULT_URL, else {})", kDefaultUrl));
   sub->add_option("--pose-channel", options->poseChannel)->capture_default_str();
   sub->add_option("--status-channel", options->statusChannel)->capture_default_str();
   sub->add_option("--truth-channel", options->truthChannel)->capture_default_str();

@@ -29,6 +29,7 @@ struct PoseOptions {
   std::string configPath;
   std::vector<std::string> tags;  // FAMILY:ID:SIZE_M
   std::string board = "9x6:0.005";
+  bool boardGiven = false;
   double maxReprojectionPx = 1.0;
   std::vector<std::string> images;
 };
@@ -92,6 +93,13 @@ bool targetsOf(const PoseOptions& o, DaemonConfig& config, std::string* error) {
     if (!board) {
       *error = fmt::format("--board {}: {}", o.board, *error);
       return false;
+    }
+    if (!o.boardGiven) {
+      // A wrong board is found nowhere, silently: say what is looked for.
+      std::fprintf(stderr,
+                   "edgetrack pose: no --board given: looking for %dx%d inner corners of %g mm "
+                   "squares (give --board COLSxROWS:METRES for another board)\n",
+                   board->innerCornersX, board->innerCornersY, board->squareSizeM * 1e3);
     }
     TargetConfig t;
     t.innerCornersX = board->innerCornersX;
@@ -234,13 +242,17 @@ CommandRunner addPoseCommand(CLI::App& app) {
       "--config", options->configPath,
       "a daemon configuration: look for all its targets (boards, tags, tagged objects)");
   sub->add_option("--tag", options->tags, "an AprilTag to look for, FAMILY:ID:SIZE_M (repeatable)");
-  sub->add_option("--board", options->board, "inner corners and square size: COLSxROWS:METRES")
-      ->capture_default_str();
+  CLI::Option* board =
+      sub->add_option("--board", options->board, "inner corners and square size: COLSxROWS:METRES")
+          ->capture_default_str();
   sub->add_option("--max-reprojection-px", options->maxReprojectionPx,
                   "report not found above this RMS reprojection error")
       ->capture_default_str();
   sub->add_option("images", options->images, "image files")->required();
-  return [options] { return runPose(*options); };
+  return [options, board] {
+    options->boardGiven = board->count() > 0;
+    return runPose(*options);
+  };
 }
 
 }  // namespace edgetrack

@@ -44,6 +44,16 @@ PY
   then pass "$set poses match ground truth: $(cat "$tmp/cmp")"; else fail "$set poses: $(cat "$tmp/cmp")"; fi
 done
 
+# Without --board, stderr says which board is looked for; with --board, it does not.
+expect_exit 0 "pose without --board" -- "$EDGETRACK" pose --camera "$tmp/static/camera.yaml" \
+  "$tmp/static/frame_000000.png"
+expect_in "$tmp/err" "no --board given: looking for 9x6 inner corners of 5 mm squares" \
+  "pose names the board it assumes"
+"$EDGETRACK" pose --camera "$tmp/static/camera.yaml" --board 9x6:0.005 \
+  "$tmp/static/frame_000000.png" >/dev/null 2>"$tmp/err"
+if grep -q "no --board" "$tmp/err"; then fail "pose with --board still says it assumes one"; else
+  pass "pose with --board assumes nothing"; fi
+
 # Bad inputs. Exit 65 (EX_DATAERR) with a message, and a JSON line saying found=false.
 printf 'not an image\n' >"$tmp/text.png"
 : >"$tmp/empty.png"
