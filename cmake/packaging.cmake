@@ -59,14 +59,17 @@ install(CODE "
   else()
     set(edgetrack_etc \${CMAKE_INSTALL_PREFIX}/etc/edgetrack)
   endif()
-  file(READ \"${PROJECT_SOURCE_DIR}/systemd/edgetrackd.service\" unit)
-  string(REPLACE \"/usr/bin/edgetrackd\" \"\${CMAKE_INSTALL_PREFIX}/bin/edgetrackd\" unit \"\${unit}\")
-  string(REPLACE \"/etc/edgetrack/\" \"\${edgetrack_etc}/\" unit \"\${unit}\")
-  string(REPLACE \"/usr/share/doc/edgetrack/\" \"\${CMAKE_INSTALL_PREFIX}/share/doc/edgetrack/\"
-         unit \"\${unit}\")
-  file(WRITE \"${PROJECT_BINARY_DIR}/install/edgetrackd.service\" \"\${unit}\")
-  file(INSTALL DESTINATION \"\${CMAKE_INSTALL_PREFIX}/lib/systemd/system\" TYPE FILE
-       FILES \"${PROJECT_BINARY_DIR}/install/edgetrackd.service\")
+  # The unit and its per-camera template (edgetrackd@NAME reads /etc/edgetrack/NAME.toml).
+  foreach(name edgetrackd.service edgetrackd@.service)
+    file(READ \"${PROJECT_SOURCE_DIR}/systemd/\${name}\" unit)
+    string(REPLACE \"/usr/bin/edgetrackd\" \"\${CMAKE_INSTALL_PREFIX}/bin/edgetrackd\" unit \"\${unit}\")
+    string(REPLACE \"/etc/edgetrack/\" \"\${edgetrack_etc}/\" unit \"\${unit}\")
+    string(REPLACE \"/usr/share/doc/edgetrack/\" \"\${CMAKE_INSTALL_PREFIX}/share/doc/edgetrack/\"
+           unit \"\${unit}\")
+    file(WRITE \"${PROJECT_BINARY_DIR}/install/\${name}\" \"\${unit}\")
+    file(INSTALL DESTINATION \"\${CMAKE_INSTALL_PREFIX}/lib/systemd/system\" TYPE FILE
+         FILES \"${PROJECT_BINARY_DIR}/install/\${name}\")
+  endforeach()
   file(INSTALL DESTINATION \"\${edgetrack_etc}\" TYPE FILE
        FILES \"${PROJECT_SOURCE_DIR}/config/edgetrackd.toml\")
 ")

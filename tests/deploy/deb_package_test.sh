@@ -31,6 +31,7 @@ deb=$(ls "$out"/edgetrack_*.deb 2>/dev/null | head -1)
 
 dpkg -c "$deb" >"$tmp/contents"
 for path in ./usr/bin/edgetrackd ./usr/bin/edgetrack ./usr/lib/systemd/system/edgetrackd.service \
+  ./usr/lib/systemd/system/edgetrackd@.service \
   ./etc/edgetrack/edgetrackd.toml ./usr/share/edgetrack/lcmtypes/lcmt_pose.lcm \
   ./usr/include/edgetrack/lcmt_pose.hpp ./usr/include/edgetrack_lcmt_pose.h \
   ./usr/share/java/edgetrack_lcmtypes.jar ./usr/share/doc/edgetrack/examples/99-edgetrack-camera.rules; do
