@@ -1,0 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
+set(counter ${PROJECT_SOURCE_DIR}/tests/transport/allocation_counter.cpp)
+edgetrack_add_test(fusion_extrinsics_test SOURCES extrinsics_test.cpp LIBS edgetrack_fusion
+                   LABEL fusion)
