@@ -115,7 +115,7 @@ struct PosePrediction {
 /// Counters count each measurement's outcome once, when it arrives; a re-run may gate a later
 /// measurement differently, and the state then follows the new decision.
 ///
-/// Storage is fixed (about 45 KB); addMeasurement and predict never allocate. predict is const
+/// Storage is fixed (about 55 KB); addMeasurement and predict never allocate. predict is const
 /// and cheap, for a 1 kHz control loop. Not thread-safe: a fuser daemon serialises
 /// addMeasurement and predict, or predicts from a copy of the state it publishes.
 class PoseFilter {

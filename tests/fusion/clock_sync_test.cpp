@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -94,6 +95,8 @@ TEST(ClockSyncTest, RecoversOffsetAndDriftUnderRandomDelays) {
   Link link(2);
   int64_t t = link.hostStartUtime;
   const double worst = feed(dut, link, &t, 90, 30);
+  ::testing::Test::RecordProperty("worst_error_us", std::to_string(worst));
+  ::testing::Test::RecordProperty("uncertainty_us", std::to_string(dut.estimate().uncertaintyUs));
   EXPECT_LT(worst, 200) << "microseconds";
   const ClockEstimate& e = dut.estimate();
   ASSERT_TRUE(e.valid);
