@@ -7,3 +7,6 @@ target_link_libraries(tracker_bench PRIVATE edgetrack_app benchmark::benchmark)
 add_executable(tag_bench tag_bench.cpp ${PROJECT_SOURCE_DIR}/tests/tracker/tag_image.cpp)
 target_include_directories(tag_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/tracker)
 target_link_libraries(tag_bench PRIVATE edgetrack_tracker benchmark::benchmark)
+# The fusion library's per-message and per-tick calls.
+add_executable(fusion_bench fusion_bench.cpp)
+target_link_libraries(fusion_bench PRIVATE edgetrack_fusion benchmark::benchmark)

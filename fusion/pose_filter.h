@@ -108,6 +108,10 @@ struct PosePrediction {
 /// velocity, orientation quaternion, angular velocity; 12-state error covariance), fed with
 /// world-frame measurements from any number of cameras.
 ///
+/// A track starts from its first measurement as it is (at rest, with the measurement's
+/// covariance): the gate needs a prior, so a flipped pose that starts a track is kept until the
+/// track is lost; the acquired status marks that period.
+///
 /// Measurements may arrive out of order (cameras on different hosts, different latencies): the
 /// filter keeps its last kHistory measurements with the state before each, and a late one is
 /// put in its place by exposure time and the later ones re-run from there, which gives the same
