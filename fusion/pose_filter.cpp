@@ -265,21 +265,23 @@ MeasurementOutcome PoseFilter::addMeasurement(const WorldMeasurement& measuremen
   return outcome;
 }
 
-TrackStatus PoseFilter::status(int64_t masterUtime) const {
-  if (!state_.started) return TrackStatus::kNone;
-  const int64_t since = masterUtime - state_.lastAcceptedUtime;
-  if (since > options_.lostAfterUs) return TrackStatus::kLost;
-  if (since > options_.coastAfterUs) return TrackStatus::kCoasting;
-  if (state_.acceptedCount < options_.acquireMeasurements) return TrackStatus::kAcquired;
+TrackStatus statusOf(const FilterState& state, const PoseFilterOptions& options,
+                     int64_t masterUtime) {
+  if (!state.started) return TrackStatus::kNone;
+  const int64_t since = masterUtime - state.lastAcceptedUtime;
+  if (since > options.lostAfterUs) return TrackStatus::kLost;
+  if (since > options.coastAfterUs) return TrackStatus::kCoasting;
+  if (state.acceptedCount < options.acquireMeasurements) return TrackStatus::kAcquired;
   return TrackStatus::kTracking;
 }
 
-PosePrediction PoseFilter::predict(int64_t masterUtime) const {
+PosePrediction predictFromState(const FilterState& state, const PoseFilterOptions& options,
+                                int64_t masterUtime) {
   PosePrediction out;
-  out.status = status(masterUtime);
+  out.status = statusOf(state, options, masterUtime);
   out.timeUtime = masterUtime;
-  if (!state_.started) return out;
-  const FilterState& s = state_;
+  if (!state.started) return out;
+  const FilterState& s = state;
   const double dt = seconds(masterUtime - s.timeUtime);
   const Eigen::Quaterniond dq = quaternionFromRotationVector(s.angularVelocityRadps * dt);
   out.pose.positionM = s.positionM + s.velocityMps * dt;
@@ -295,10 +297,18 @@ PosePrediction PoseFilter::predict(int64_t masterUtime) const {
   a.block<3, 3>(3, kOmega) = dt * Eigen::Matrix3d::Identity();
   out.covariance = a * s.covariance * a.transpose();
   const double cube = std::abs(dt * dt * dt) / 3;
-  out.covariance.topLeftCorner<3, 3>().diagonal().array() += options_.accelerationNoise * cube;
+  out.covariance.topLeftCorner<3, 3>().diagonal().array() += options.accelerationNoise * cube;
   out.covariance.bottomRightCorner<3, 3>().diagonal().array() +=
-      options_.angularAccelerationNoise * cube;
+      options.angularAccelerationNoise * cube;
   return out;
+}
+
+TrackStatus PoseFilter::status(int64_t masterUtime) const {
+  return statusOf(state_, options_, masterUtime);
+}
+
+PosePrediction PoseFilter::predict(int64_t masterUtime) const {
+  return predictFromState(state_, options_, masterUtime);
 }
 
 }  // namespace edgetrack

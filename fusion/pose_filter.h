@@ -174,6 +174,14 @@ class PoseFilter {
   double lastMahalanobis2_ = 0;
 };
 
+/// What PoseFilter::predict and PoseFilter::status compute, from a copy of a filter's state and
+/// the options it ran with: for a client that receives published states and predicts at its
+/// own rate. Allocation-free.
+PosePrediction predictFromState(const FilterState& state, const PoseFilterOptions& options,
+                                int64_t masterUtime);
+TrackStatus statusOf(const FilterState& state, const PoseFilterOptions& options,
+                     int64_t masterUtime);
+
 /// exp and log between rotation vectors (rad) and unit quaternions; log's angle is in [0, pi].
 Eigen::Quaterniond quaternionFromRotationVector(const Eigen::Vector3d& v);
 Eigen::Vector3d rotationVectorFromQuaternion(const Eigen::Quaterniond& q);

@@ -215,6 +215,58 @@ TEST(PoseFilterTest, TwoCamerasFusedBeatEitherAlone) {
       << "A " << a.rotationRad << " B " << b.rotationRad << " both " << both.rotationRad;
 }
 
+// The covariance the filter reports is the size of its errors: on a truth drawn from the filter's
+// own motion model (white accelerations of the configured density), the normalised estimation
+// error squared of the 6-dof pose, between measurements, averages near 6, its dimension.
+TEST(PoseFilterTest, ReportedCovarianceMatchesTheErrors) {
+  PoseFilterOptions o;
+  o.accelerationNoise = 0.01;
+  o.angularAccelerationNoise = 0.01;
+  constexpr double kDurationS = 8;
+  constexpr int64_t kGridUs = 1000;
+  std::vector<Pose> grid;
+  {
+    std::mt19937_64 rng(112);
+    std::normal_distribution<double> n(0, 1);
+    const double dt = seconds(kGridUs);
+    Pose p;
+    p.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()));
+    Eigen::Vector3d v(0.1, 0, 0);
+    Eigen::Vector3d w(0, 0, 0.5);
+    for (int64_t t = 0; t <= static_cast<int64_t>(kDurationS * 1e6) + 2 * kFramePeriodUs;
+         t += kGridUs) {
+      grid.push_back(p);
+      p.positionM += v * dt;
+      p.orientation = (quaternionFromRotationVector(w * dt) * p.orientation).normalized();
+      v += std::sqrt(o.accelerationNoise * dt) * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      w += std::sqrt(o.angularAccelerationNoise * dt) * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    }
+  }
+  const Trajectory truth = [&](int64_t t) {
+    return grid[static_cast<std::size_t>((t - kStartUtime) / kGridUs)];
+  };
+  const auto ms = measurements(truth, kDurationS, true, true, 111);
+  PoseFilter dut(o);
+  double sum = 0;
+  int n = 0;
+  for (const WorldMeasurement& m : ms) {
+    dut.addMeasurement(m);
+    if (m.exposureUtime < kStartUtime + 1'000'000) continue;
+    const int64_t t = m.exposureUtime + 5000;
+    const PosePrediction p = dut.predict(t);
+    const Pose actual = truth(t);
+    Eigen::Matrix<double, 6, 1> e;
+    e.head<3>() = actual.positionM - p.pose.positionM;
+    e.tail<3>() = rotationVectorFromQuaternion(actual.orientation * p.pose.orientation.inverse());
+    sum += e.dot(Eigen::LLT<Matrix6d>(p.covariance).solve(e));
+    ++n;
+  }
+  const double nees = sum / n;
+  ::testing::Test::RecordProperty("mean_nees", std::to_string(nees));
+  EXPECT_GT(nees, 4);
+  EXPECT_LT(nees, 9);
+}
+
 TEST(PoseFilterTest, GateRejectsAFlipAndAFiveCentimetreOutlierAndCountsThem) {
   const auto ms = measurements(constantVelocity, 2, true, true, 31);
   PoseFilter dut;
@@ -392,6 +444,13 @@ TEST(PoseFilterTest, PredictAtTheStateTimeIsTheState) {
             1e-18);
   EXPECT_LT((p.covariance.bottomRightCorner<3, 3>() - s.covariance.block<3, 3>(6, 6)).norm(),
             1e-18);
+  // A client holding a copy of the state predicts the same.
+  const int64_t later = s.timeUtime + 30'000;
+  const PosePrediction copy = predictFromState(FilterState(s), PoseFilterOptions{}, later);
+  EXPECT_EQ(copy.pose.positionM, dut.predict(later).pose.positionM);
+  EXPECT_EQ(copy.covariance, dut.predict(later).covariance);
+  EXPECT_EQ(copy.status, TrackStatus::kTracking);
+  EXPECT_NE(copy.pose.positionM, p.pose.positionM);
 }
 
 TEST(PoseFilterTest, InvalidMeasurementsAreRefusedAndCounted) {
