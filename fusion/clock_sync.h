@@ -93,7 +93,8 @@ class ClockSync {
   static constexpr int kMaxBuckets = 64;
   static constexpr int kMaxPendingSamples = 32;
 
-  /// `options` must pass validate(); out-of-range values are clamped into range.
+  /// `options` should pass validate(); the sizes (window, buckets, confirmations, minimum
+  /// samples) are clamped into range whatever they are, so storage stays fixed.
   explicit ClockSync(const ClockSyncOptions& options = {});
 
   ClockSampleOutcome addSample(const ClockSample& sample);
