@@ -76,9 +76,13 @@ ClockSampleOutcome ClockSync::addSample(const ClockSample& sample) {
       (interceptUs_ + slope_ * static_cast<double>(slot.hostUtime - estimate_.hostUtime));
   const auto threshold = static_cast<double>(options_.stepThresholdUs);
   if (residualUs < -threshold) {
-    // No delay makes a message arrive before it was sent: the clocks' relation changed.
+    // No delay makes a message arrive before it was sent: the clocks' relation changed. Before
+    // the estimate is valid it is more likely that the first samples were delayed: restart
+    // quietly.
+    const bool wasValid = estimate_.valid;
     pendingCount_ = 0;
     restartWith(&slot, 1);
+    if (!wasValid) return ClockSampleOutcome::kUsed;
     ++offsetSteps_;
     return ClockSampleOutcome::kStepped;
   }

@@ -39,7 +39,9 @@ struct ClockSyncOptions {
   int64_t stepThresholdUs = 50'000;
   /// Consecutive samples above the envelope by more than stepThresholdUs that make a forward
   /// step (fewer are taken as delay spikes and dropped); 1 .. ClockSync::kMaxPendingSamples.
-  /// A sample below the envelope by that much is a backward step at once: no delay does that.
+  /// A sample below the envelope by that much is a backward step at once: no delay does that
+  /// (before the estimate is valid it restarts the window without counting a step: the first
+  /// samples were late).
   int stepConfirmSamples = 8;
   /// A jump of the host's realtime-minus-monotonic difference larger than this is a realtime step.
   int64_t realtimeStepThresholdUs = 50'000;

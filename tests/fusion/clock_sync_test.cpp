@@ -175,6 +175,19 @@ TEST(ClockSyncTest, BackwardStepOfOneSecondIsDetectedAtOnce) {
   EXPECT_EQ(dut.offsetStepCount(), 1);
 }
 
+TEST(ClockSyncTest, LateFirstSamplesAreNotAStep) {
+  ClockSync dut;
+  Link link(10);
+  int64_t t = link.hostStartUtime;
+  for (int i = 0; i < 3; ++i, t += kPeriodUs) {
+    ClockSample s = link.sample(t);
+    s.masterReceiveUtime += 200'000;  // the link was still coming up
+    dut.addSample(s);
+  }
+  EXPECT_LT(feed(dut, link, &t, 60, 30), 200);
+  EXPECT_EQ(dut.offsetStepCount(), 0);
+}
+
 TEST(ClockSyncTest, ShortBurstOfLateMessagesIsNotAStep) {
   ClockSyncOptions o;
   o.stepConfirmSamples = 8;
