@@ -160,7 +160,11 @@ std::optional<Extrinsics> loadExtrinsicsFile(const std::string& path, std::strin
     return e;
   } catch (const cv::Exception& e) {
     // FileStorage throws on syntax errors; the message carries OpenCV's line number.
-    setError(error, fmt::format("{}: not a valid YAML file: {}", path, e.err));
+    // OpenCV's reader refuses unquoted text that starts like a number (a date): say so, as its
+    // own message ("Incorrect indentation") does not.
+    setError(error, fmt::format("{}: not a valid YAML file: {} (quote text values that start "
+                                "with a digit, such as date: \"2026-12-01\")",
+                                path, e.err));
     return std::nullopt;
   }
 }

@@ -58,8 +58,8 @@ PoseWithCovariance toWorld(const Extrinsics& extrinsics, const Pose& cameraFromT
 
 /// Reads an extrinsics file: a YAML mapping (OpenCV FileStorage, `%YAML:1.0` header) with
 ///   camera_id: int
-///   date: string
-///   method: string
+///   date: "2026-12-01"                    # text; quoted, or the reader fails on a bare date
+///   method: "surveyed"                    # text
 ///   position_m: [x, y, z]                 # t of worldFromCamera, metres
 ///   orientation_wxyz: [w, x, y, z]        # unit quaternion of R (norm within 1e-6 of 1)
 ///   covariance: !!opencv-matrix 6x6       # optional, in the convention above; absent = zero

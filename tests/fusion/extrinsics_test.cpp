@@ -82,6 +82,14 @@ TEST_F(ExtrinsicsFileTest, CovarianceIsOptional) {
   EXPECT_TRUE(e->covariance.isZero());
 }
 
+TEST_F(ExtrinsicsFileTest, UnquotedDateIsAnErrorThatSaysToQuoteIt) {
+  std::string text = kValidFile;
+  text.replace(text.find("\"2026-12-01\""), 12, "2026-12-01");
+  std::string error;
+  EXPECT_FALSE(loadExtrinsicsFile(write(text), &error).has_value());
+  EXPECT_NE(error.find("quote"), std::string::npos) << error;
+}
+
 TEST_F(ExtrinsicsFileTest, MissingFileIsAnError) {
   std::string error;
   EXPECT_FALSE(loadExtrinsicsFile((dir_ / "none.yaml").string(), &error).has_value());
