@@ -34,7 +34,7 @@ std::vector<WorldMeasurement> measurements() {
   return out;
 }
 
-// The measurement for the i-th call: the sequence repeated, later each time round.
+// The measurement for the i-th call: the sequence repeated, each pass later than the last.
 WorldMeasurement at(const std::vector<WorldMeasurement>& ms, int64_t i) {
   WorldMeasurement m = ms[static_cast<std::size_t>(i % kCount)];
   m.exposureUtime = i * kPeriodUs;

@@ -1,4 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
+# Tests of the fusion library; the clock and filter tests count allocations with the transport tests' counter.
 set(counter ${PROJECT_SOURCE_DIR}/tests/transport/allocation_counter.cpp)
 edgetrack_add_test(fusion_extrinsics_test SOURCES extrinsics_test.cpp LIBS edgetrack_fusion
                    LABEL fusion)
