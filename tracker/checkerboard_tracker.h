@@ -22,6 +22,11 @@ namespace edgetrack {
 /// Which detector a full search uses (CheckerboardOptions::detector).
 enum class BoardDetector : uint8_t { kSaddle, kOpenCv };
 
+/// "saddle" or "opencv", as configuration files spell them.
+inline const char* boardDetectorName(BoardDetector d) {
+  return d == BoardDetector::kOpenCv ? "opencv" : "saddle";
+}
+
 struct CheckerboardOptions {
   /// Above this RMS reprojection error (pixels) the pose is refused (kHighReprojection).
   double maxReprojectionErrorPx = 1.0;

@@ -124,6 +124,9 @@ void readCheckerboard(TableReader& r, const toml::value& at, TargetConfig& t) {
   }
   r.getDouble("square_size_m", t.squareSizeM, 0.0, 10.0, true);
   r.getDouble("margin_m", t.marginM, 0.0, 10.0);
+  std::string detector = boardDetectorName(t.detector);
+  r.getString("detector", detector, {"saddle", "opencv"});
+  t.detector = detector == "opencv" ? BoardDetector::kOpenCv : BoardDetector::kSaddle;
   r.getBool("fast_check", t.fastCheck);
   r.getDouble("centred_profiles_below_px", t.centredProfilesBelowPx, 0.0, 10000.0);
   // The board's x axis runs along its longer side whichever way round the user wrote it.
@@ -423,10 +426,10 @@ std::string formatConfig(const DaemonConfig& c) {
     out += fmt::format("[[target]]\nid = {}\nkind = \"{}\"\n", t.id, t.kind);
     if (t.kind == "checkerboard") {
       out += fmt::format(
-          "inner_corners = [{}, {}]\nsquare_size_m = {}\nmargin_m = {}\nfast_check = {}\n"
-          "centred_profiles_below_px = {}\n",
-          t.innerCornersX, t.innerCornersY, t.squareSizeM, t.marginM, t.fastCheck,
-          t.centredProfilesBelowPx);
+          "inner_corners = [{}, {}]\nsquare_size_m = {}\nmargin_m = {}\ndetector = \"{}\"\n"
+          "fast_check = {}\ncentred_profiles_below_px = {}\n",
+          t.innerCornersX, t.innerCornersY, t.squareSizeM, t.marginM, boardDetectorName(t.detector),
+          t.fastCheck, t.centredProfilesBelowPx);
     } else if (t.kind == "apriltag") {
       out += fmt::format("family = \"{}\"\ntag_id = {}\nsize_m = {}\npaper_m = {}\n",
                          tagFamilyName(t.family), t.tagId, t.tagSizeM, t.paperM);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/tag_layout.h"
+#include "tracker/checkerboard_tracker.h"
 
 namespace edgetrack {
 
@@ -72,10 +73,12 @@ struct TargetConfig {
   int innerCornersY = 6;
   double squareSizeM = 0.005;
   double marginM = 0.005;  ///< white border around the squares (rendering only)
-  /// CheckerboardOptions::fastCheck for the full search: true, a frame without the board costs
-  /// milliseconds but squares under ~12 px are not acquired (the 5 mm board beyond ~0.37 m on a
-  /// 1080p, 60-degree camera); false reaches ~1 m, at a fraction of a second of a worker core
-  /// per full search (the frame never waits longer than the search budget).
+  /// CheckerboardOptions::detector: "saddle" (ours, the default) or "opencv" (for comparison).
+  BoardDetector detector = BoardDetector::kSaddle;
+  /// CheckerboardOptions::fastCheck, with detector = "opencv" only: true, a frame without the
+  /// board costs milliseconds but squares under ~12 px are not acquired (the 5 mm board beyond
+  /// ~0.37 m on a 1080p, 60-degree camera); false reaches ~1 m, at a fraction of a second of a
+  /// worker core per full search.
   bool fastCheck = true;
   /// CheckerboardOptions::centredProfilesBelowPx: grid lines closer than this many pixels get
   /// centred edge profiles. 12 (default): boards beyond ~0.4 m; 10000: every board, 13-37 % less

@@ -187,6 +187,7 @@ bool makeTargetTrackers(const DaemonConfig& config,
     // noisy frame); the search goes on beside the pipeline and its result seeds tracking.
     options.searchBudgetMs = stillImages ? 0.0 : kDaemonSearchBudgetMs;
     options.trackingMode = !stillImages;
+    options.detector = t.detector;
     options.fastCheck = t.fastCheck;
     options.centredProfilesBelowPx = t.centredProfilesBelowPx;
     auto tracker = CheckerboardTracker::create(t.id, spec, options, error);

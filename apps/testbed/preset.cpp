@@ -148,6 +148,9 @@ Preset readPreset(const toml::value& root, const std::string& file) {
     Reader r(*v, "apriltag", file);
     readAprilTag(r, p.apriltag);
   }
+  std::string detector = boardDetectorName(p.detector);
+  top.getString("detector", detector, {"saddle", "opencv"});
+  p.detector = detector == "opencv" ? BoardDetector::kOpenCv : BoardDetector::kSaddle;
   top.getBool("fast_check", p.fastCheck);
   top.getDouble("centred_profiles_below_px", p.centredProfilesBelowPx, 0.0, 10000.0);
   top.getDouble("solve_timeout_s", p.solveTimeoutS, 0.1, 3600);

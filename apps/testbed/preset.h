@@ -137,7 +137,10 @@ struct Preset {
   /// (and each screen position of it) is one continuous sequence through one tracker instance,
   /// in order, so tracking mode is what is measured; blocks run on different workers.
   bool sequence = false;
-  /// CheckerboardOptions::fastCheck; off lets the detector reach squares under ~12 px (far).
+  /// CheckerboardOptions::detector: "saddle" (ours, the default) or "opencv".
+  BoardDetector detector = BoardDetector::kSaddle;
+  /// CheckerboardOptions::fastCheck (detector = "opencv" only); off lets OpenCV's detector reach
+  /// squares under ~12 px (far).
   bool fastCheck = true;
   /// CheckerboardOptions::centredProfilesBelowPx (the daemon's default unless set).
   double centredProfilesBelowPx = CheckerboardOptions{}.centredProfilesBelowPx;

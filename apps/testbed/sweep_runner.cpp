@@ -181,6 +181,7 @@ std::unique_ptr<SampleWorker> SampleWorker::create(const Preset& preset, std::st
   switch (preset.target) {
     case TargetType::kBoard: {
       CheckerboardOptions options;
+      options.detector = preset.detector;
       options.fastCheck = preset.fastCheck;
       options.centredProfilesBelowPx = preset.centredProfilesBelowPx;
       w->tracker_ = CheckerboardTracker::create(1, w->board_, options, error);

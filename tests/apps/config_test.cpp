@@ -68,6 +68,23 @@ TEST(ConfigTest, FastCheckDefaultsOnAndCanBeTurnedOffPerBoard) {
             std::string::npos);
 }
 
+TEST(ConfigTest, TheBoardDetectorIsOursUnlessOpenCvIsAskedFor) {
+  std::string error;
+  const auto byDefault = parseConfig(kMinimal, "test.toml", &error);
+  ASSERT_TRUE(byDefault) << error;
+  EXPECT_EQ(byDefault->targets[0].detector, BoardDetector::kSaddle);
+  const auto opencv =
+      parseConfig(std::string(kMinimal) + "detector = \"opencv\"\n", "test.toml", &error);
+  ASSERT_TRUE(opencv) << error;
+  EXPECT_EQ(opencv->targets[0].detector, BoardDetector::kOpenCv);
+  // The effective configuration names it, and reads back the same.
+  const auto back = parseConfig(formatConfig(*opencv), "back.toml", &error);
+  ASSERT_TRUE(back) << error;
+  EXPECT_EQ(back->targets[0].detector, BoardDetector::kOpenCv);
+  EXPECT_NE(errorOf(std::string(kMinimal) + "detector = \"sb\"\n").find("detector"),
+            std::string::npos);
+}
+
 TEST(ConfigTest, CentredProfilesThresholdDefaultsToTwelvePixelsAndRoundTrips) {
   std::string error;
   const auto plain = parseConfig(kMinimal, "test.toml", &error);
