@@ -1,4 +1,4 @@
 # SPDX-License-Identifier: Apache-2.0
-add_library(edgetrack_common STATIC pose.cpp clock.cpp camera_model.cpp tag_layout.cpp)
+add_library(edgetrack_common STATIC pose.cpp clock.cpp camera_model.cpp tag_layout.cpp text_file.cpp)
 target_include_directories(edgetrack_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_common PUBLIC Eigen3::Eigen fmt::fmt)

@@ -3,11 +3,8 @@
 #pragma once
 
 #include <array>
-#include <cerrno>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
-#include <fstream>
 #include <initializer_list>
 #include <optional>
 #include <set>
@@ -17,6 +14,8 @@
 
 #include <fmt/format.h>
 #include <toml.hpp>
+
+#include "common/text_file.h"
 
 namespace edgetrack {
 
@@ -141,12 +140,123 @@ class TomlTableReader {
   std::set<std::string> known_;
 };
 
+/// toml11 parses arrays, inline tables and dotted keys recursively, and a long dotted key in time
+/// that grows faster than its length: a few KiB of `[` overflow its stack, a 200 KB key takes a
+/// minute. Real files nest a few levels and have short keys, so deeper or longer is refused here,
+/// before toml11 sees the text.
+inline constexpr std::size_t kMaxTomlNesting = 32;     ///< open arrays and inline tables at once
+inline constexpr std::size_t kMaxTomlKeyBytes = 1024;  ///< a key, dotted or a table header
+
+/// Scans TOML `text` for nesting and key length (outside strings and comments) without parsing it.
+/// Returns "" or "NAME:LINE: why".
+inline std::string checkTomlShape(const std::string& text, const std::string& name) {
+  if (text.size() > kMaxTextFileBytes) {
+    return fmt::format("{}: {} bytes, more than the {} bytes allowed", name, text.size(),
+                       kMaxTextFileBytes);
+  }
+  enum class In { kCode, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
+  In in = In::kCode;
+  std::string open;  // '[' or '{' for each array or inline table not yet closed
+  std::size_t line = 1, keyLine = 1, keyBytes = 0;
+  bool inKey = true;  // the key part of `key = value`, of a table header, or in an inline table
+  const auto startKey = [&] {
+    inKey = true;
+    keyBytes = 0;
+    keyLine = line;
+  };
+  const auto startsAt = [&](std::size_t i, const char* three) {
+    return text.compare(i, 3, three) == 0;
+  };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    if (inKey && c != '\n' && ++keyBytes > kMaxTomlKeyBytes) {
+      return fmt::format("{}:{}: a key longer than {} bytes", name, keyLine, kMaxTomlKeyBytes);
+    }
+    switch (in) {
+      case In::kComment:
+        if (c == '\n') {
+          in = In::kCode;
+          if (open.empty()) startKey();
+        }
+        continue;
+      case In::kBasic:
+      case In::kMultiBasic:
+        if (c == '\\' && i + 1 < text.size()) {
+          if (text[++i] == '\n') ++line;
+        } else if (in == In::kBasic && (c == '"' || c == '\n')) {
+          in = In::kCode;
+        } else if (in == In::kMultiBasic && startsAt(i, "\"\"\"")) {
+          in = In::kCode;
+          i += 2;
+        }
+        continue;
+      case In::kLiteral:
+        if (c == '\'' || c == '\n') in = In::kCode;
+        continue;
+      case In::kMultiLiteral:
+        if (startsAt(i, "'''")) {
+          in = In::kCode;
+          i += 2;
+        }
+        continue;
+      case In::kCode:
+        break;
+    }
+    switch (c) {
+      case '#':
+        in = In::kComment;
+        if (open.empty()) inKey = false;
+        break;
+      case '"':
+        in = startsAt(i, "\"\"\"") ? In::kMultiBasic : In::kBasic;
+        i += in == In::kMultiBasic ? 2 : 0;
+        break;
+      case '\'':
+        in = startsAt(i, "'''") ? In::kMultiLiteral : In::kLiteral;
+        i += in == In::kMultiLiteral ? 2 : 0;
+        break;
+      case '\n':
+        if (open.empty()) startKey();
+        break;
+      case '=':
+        inKey = false;
+        break;
+      case '[':
+      case '{':
+        // A `[` in a key is a table header's, not an array.
+        if (inKey && open.empty()) break;
+        open.push_back(c);
+        if (open.size() > kMaxTomlNesting) {
+          return fmt::format("{}:{}: arrays and inline tables nested more than {} deep", name, line,
+                             kMaxTomlNesting);
+        }
+        if (c == '{') startKey();
+        break;
+      case ']':
+      case '}':
+        if (!open.empty()) open.pop_back();
+        break;
+      case ',':
+        if (!open.empty() && open.back() == '{') startKey();
+        break;
+      default:
+        break;
+    }
+  }
+  return {};
+}
+
 /// Parses TOML `text` and hands its root to `read`, which returns the parsed value or throws
 /// TomlError (TomlTableReader::fail). Every failure (bad TOML, a refused key, anything toml11
 /// throws) becomes nullopt with *error saying where, `name` standing in for the file name.
 template <typename Read>
 auto parseTomlText(const std::string& text, const std::string& name, std::string* error, Read read)
     -> std::optional<decltype(read(std::declval<const toml::value&>()))> {
+  if (std::string e = checkTomlShape(text, name); !e.empty()) {
+    if (error) *error = std::move(e);
+    return std::nullopt;
+  }
   try {
     std::istringstream in(text);
     const toml::value root = toml::parse(in, name);
@@ -161,17 +271,9 @@ auto parseTomlText(const std::string& text, const std::string& name, std::string
   return std::nullopt;
 }
 
-/// The whole of a file; false with *error "PATH: cannot open: why".
+/// The whole of a regular file of at most kMaxTextFileBytes; false with *error "PATH: why".
 inline bool readTextFile(const std::string& path, std::string* text, std::string* error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (error) *error = fmt::format("{}: cannot open: {}", path, std::strerror(errno));
-    return false;
-  }
-  std::ostringstream all;
-  all << in.rdbuf();
-  *text = all.str();
-  return true;
+  return readBoundedTextFile(path, kMaxTextFileBytes, text, error);
 }
 
 }  // namespace edgetrack

@@ -2,6 +2,8 @@
 // Tests of the daemon's configuration parser: defaults, and a clear message for every bad input.
 #include "apps/common/config.h"
 
+#include <sys/stat.h>
+
 #include <filesystem>
 #include <fstream>
 
@@ -371,6 +373,56 @@ TEST(ConfigTest, BadAprilTagTargetsAreRefused) {
   EXPECT_NE(errorOf(tag + "tag_id = 1\nsize_m = 0.05\n[apriltag]\nmax_hamming = 3\n")
                 .find("apriltag.max_hamming"),
             std::string::npos);
+}
+
+// toml11 parses nesting recursively: thousands of `[` overflow its stack, so the text is refused
+// before it is parsed, naming the file and the line.
+TEST(ConfigTest, DeepNestingIsRefusedBeforeParsing) {
+  const std::string arrays = errorOf(std::string(kMinimal) + "x = " + std::string(6000, '['));
+  EXPECT_NE(arrays.find("test.toml:7:"), std::string::npos) << arrays;
+  EXPECT_NE(arrays.find("nested more than 32"), std::string::npos) << arrays;
+  std::string tables = std::string(kMinimal) + "x = ";
+  for (int i = 0; i < 3000; ++i) tables += "{a = ";
+  const std::string inline_ = errorOf(tables);
+  EXPECT_NE(inline_.find("nested more than 32"), std::string::npos) << inline_;
+  // Brackets in strings and comments are text, and 32 levels are still read.
+  const std::string quoted = errorOf(std::string(kMinimal) + "colour = \"" + std::string(100, '[') +
+                                     "\" # " + std::string(100, '{') + "\n");
+  EXPECT_NE(quoted.find("unknown key"), std::string::npos) << quoted;
+  const std::string deep32 =
+      errorOf(std::string(kMinimal) + "x = " + std::string(32, '[') + std::string(32, ']') + "\n");
+  EXPECT_NE(deep32.find("target[0].x: unknown key"), std::string::npos) << deep32;
+}
+
+// A long dotted key costs toml11 time far beyond its length (a minute for 200 KB).
+TEST(ConfigTest, VeryLongKeyIsRefusedBeforeParsing) {
+  std::string key = "a";
+  while (key.size() < 20000) key += ".a";
+  const std::string dotted = errorOf(std::string(kMinimal) + key + " = 1\n");
+  EXPECT_NE(dotted.find("test.toml:7: a key longer than 1024 bytes"), std::string::npos) << dotted;
+  const std::string header = errorOf(std::string(kMinimal) + "[" + key + "]\n");
+  EXPECT_NE(header.find("test.toml:7: a key longer than 1024 bytes"), std::string::npos) << header;
+}
+
+// Only a regular file of at most 1 MiB is read: a FIFO would block, /dev/zero never end.
+TEST(ConfigTest, OnlyABoundedRegularFileIsRead) {
+  const auto dir = std::filesystem::temp_directory_path() / "edgetrack_config_test_files";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::string error;
+  EXPECT_FALSE(loadConfig(dir.string(), &error).has_value());
+  EXPECT_NE(error.find("is a directory"), std::string::npos) << error;
+  EXPECT_FALSE(loadConfig("/dev/zero", &error).has_value());
+  EXPECT_NE(error.find("/dev/zero: cannot read: is a device"), std::string::npos) << error;
+  const std::string fifo = (dir / "fifo.toml").string();
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_FALSE(loadConfig(fifo, &error).has_value());
+  EXPECT_NE(error.find("is a FIFO"), std::string::npos) << error;
+  const std::string big = (dir / "big.toml").string();
+  std::ofstream(big) << kMinimal << "# " << std::string(1 << 20, 'x') << "\n";
+  EXPECT_FALSE(loadConfig(big, &error).has_value());
+  EXPECT_NE(error.find("more than the 1048576 bytes allowed"), std::string::npos) << error;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ConfigTest, TagBundleReadsItsLayoutRelativeToTheConfig) {

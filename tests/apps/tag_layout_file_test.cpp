@@ -96,6 +96,18 @@ TEST(TagLayoutFileTest, BadInputGetsItsLineAndKey) {
   EXPECT_NE(errorOf("[cube\n").find("not valid TOML"), std::string::npos);
 }
 
+TEST(TagLayoutFileTest, DeepNestingAndOddFilesAreRefused) {
+  const std::string deep = errorOf("name = \"x\"\nposition_m = " + std::string(6000, '['));
+  EXPECT_NE(deep.find("obj.toml:2: arrays and inline tables nested more than 32"),
+            std::string::npos)
+      << deep;
+  std::string error;
+  EXPECT_FALSE(loadTagLayout("/dev/zero", &error).has_value());
+  EXPECT_NE(error.find("is a device"), std::string::npos) << error;
+  EXPECT_FALSE(loadTagLayout("/tmp", &error).has_value());
+  EXPECT_NE(error.find("is a directory"), std::string::npos) << error;
+}
+
 TEST(TagLayoutFileTest, MissingFileSaysSo) {
   std::string error;
   EXPECT_FALSE(loadTagLayout("/nonexistent/obj.toml", &error).has_value());
