@@ -76,7 +76,7 @@ void readV4l2(TableReader& r, const toml::value& at, V4l2Settings& v) {
       if (value.is_boolean()) {
         ctl.value = value.as_boolean() ? 1 : 0;
       } else if (value.is_integer()) {
-        ctl.value = value.as_integer();
+        ctl.value = r.integer(value, "controls." + name);
       } else {
         r.fail(value, "controls." + name, "must be an integer or true/false");
       }
@@ -118,8 +118,16 @@ void readCheckerboard(TableReader& r, const toml::value& at, TargetConfig& t) {
         !ic->as_array()[1].is_integer()) {
       r.fail(*ic, "inner_corners", "must be two integers, [columns, rows], e.g. [9, 6]");
     }
-    t.innerCornersX = static_cast<int>(ic->as_array()[0].as_integer());
-    t.innerCornersY = static_cast<int>(ic->as_array()[1].as_integer());
+    // Range-checked before narrowing: 2^32 + 9 must not become 9.
+    const int64_t x = r.integer(ic->as_array()[0], "inner_corners");
+    const int64_t y = r.integer(ic->as_array()[1], "inner_corners");
+    for (const int64_t n : {x, y}) {
+      if (n < INT32_MIN || n > INT32_MAX) {
+        r.fail(*ic, "inner_corners", fmt::format("{} inner corners is out of range", n));
+      }
+    }
+    t.innerCornersX = static_cast<int>(x);
+    t.innerCornersY = static_cast<int>(y);
   }
   r.getDouble("square_size_m", t.squareSizeM, 0.0, 10.0, true);
   r.getDouble("margin_m", t.marginM, 0.0, 10.0);
@@ -153,8 +161,8 @@ int readAprilTag(TableReader& r, const toml::value& at, TargetConfig& t) {
         !range->as_array()[1].is_integer()) {
       r.fail(*range, "tag_ids", "must be two integers, [first, last], e.g. [0, 5]");
     }
-    const int64_t first = range->as_array()[0].as_integer();
-    const int64_t end = range->as_array()[1].as_integer();
+    const int64_t first = r.integer(range->as_array()[0], "tag_ids");
+    const int64_t end = r.integer(range->as_array()[1], "tag_ids");
     if (first < 0 || end > maxId || end < first) {
       r.fail(*range, "tag_ids",
              fmt::format("must satisfy 0 <= first <= last <= {} ({} ids), got [{}, {}]", maxId,

@@ -90,12 +90,21 @@ class TomlTableReader {
     out = d;
   }
 
+  /// An integer. toml11 saturates a literal beyond 64 bits to INT64_MAX or INT64_MIN, so those
+  /// two cannot be told from an overflow and are refused.
+  int64_t integer(const toml::value& v, const std::string& key) const {
+    if (!v.is_integer()) fail(v, key, "must be an integer");
+    const int64_t i = v.as_integer();
+    if (i == INT64_MAX || i == INT64_MIN) fail(v, key, "is beyond the 64-bit integer range");
+    return i;
+  }
+
+  /// An integer in [lo, hi], checked before it is narrowed to Int.
   template <typename Int>
   void getInt(const std::string& key, Int& out, int64_t lo, int64_t hi) {
     const toml::value* v = find(key);
     if (v == nullptr) return;
-    if (!v->is_integer()) fail(*v, key, "must be an integer");
-    const int64_t i = v->as_integer();
+    const int64_t i = integer(*v, key);
     if (i < lo || i > hi) fail(*v, key, fmt::format("must be in {}..{}, got {}", lo, hi, i));
     out = static_cast<Int>(i);
   }

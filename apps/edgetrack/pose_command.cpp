@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // edgetrack pose: the prototype's "submit a picture, get a pose" as a command over image files.
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -108,16 +110,24 @@ bool targetsOf(const PoseOptions& o, DaemonConfig& config, std::string* error) {
     t.kind = "apriltag";
     const auto family =
         c2 == std::string::npos ? std::nullopt : tagFamilyFromName(spec.substr(0, c1));
-    char* end = nullptr;
-    if (family) {
-      t.family = *family;
-      t.tagId = static_cast<int>(std::strtol(spec.c_str() + c1 + 1, &end, 10));
-    }
-    if (!family || end != spec.c_str() + c2 || t.tagId < 0 ||
-        t.tagId >= tagFamilyIdCount(t.family)) {
+    if (!family) {
       *error = fmt::format("--tag {}: give FAMILY:ID:SIZE_M, e.g. tag36h11:0:0.05", spec);
       return false;
     }
+    t.family = *family;
+    // Digits only, range-checked before narrowing: "" or 2^32 must not become tag 0.
+    const char* idBegin = spec.data() + c1 + 1;
+    const char* idEnd = spec.data() + c2;
+    int64_t id = -1;
+    const auto [idStop, ec] = std::from_chars(idBegin, idEnd, id);
+    if (idBegin == idEnd || ec != std::errc() || idStop != idEnd || id < 0 ||
+        id >= tagFamilyIdCount(t.family)) {
+      *error = fmt::format("--tag {}: the id must be a number in 0..{} ({})", spec,
+                           tagFamilyIdCount(t.family) - 1, tagFamilyName(t.family));
+      return false;
+    }
+    t.tagId = static_cast<int>(id);
+    char* end = nullptr;
     t.tagSizeM = std::strtod(spec.c_str() + c2 + 1, &end);
     if (*end != '\0' || !(t.tagSizeM > 0)) {
       *error = fmt::format("--tag {}: the size must be metres > 0", spec);

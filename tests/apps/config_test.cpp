@@ -425,6 +425,26 @@ TEST(ConfigTest, OnlyABoundedRegularFileIsRead) {
   std::filesystem::remove_all(dir);
 }
 
+// Integers are range-checked before they are narrowed, and toml11's saturated overflow is refused.
+TEST(ConfigTest, IntegersOutOfRangeAreRefusedNotWrapped) {
+  const std::string wrapped = errorOf(std::string(kMinimal) + "inner_corners = [4294967305, 6]\n");
+  EXPECT_NE(wrapped.find("test.toml:7: target[0].inner_corners"), std::string::npos) << wrapped;
+  EXPECT_NE(wrapped.find("4294967305"), std::string::npos) << wrapped;
+  EXPECT_NE(errorOf(std::string(kMinimal) + "inner_corners = [9, -6]\n").find("inner_corners"),
+            std::string::npos);
+  const std::string saturated =
+      errorOf(std::string(kMinimal) + "[source.sim]\nframes = 9223372036854775808\n");
+  EXPECT_NE(saturated.find("source.sim.frames"), std::string::npos) << saturated;
+  EXPECT_NE(saturated.find("64-bit"), std::string::npos) << saturated;
+  const std::string negative =
+      errorOf(std::string(kMinimal) + "[daemon]\ncamera_id = -9223372036854775809\n");
+  EXPECT_NE(negative.find("daemon.camera_id"), std::string::npos) << negative;
+  const std::string ids = errorOf(std::string(kSource) +
+                                  "[[target]]\nid = 2\nkind = \"apriltag\"\nsize_m = 0.05\n"
+                                  "tag_ids = [0, 9223372036854775808]\n");
+  EXPECT_NE(ids.find("tag_ids"), std::string::npos) << ids;
+}
+
 TEST(ConfigTest, TagBundleReadsItsLayoutRelativeToTheConfig) {
   const auto dir = std::filesystem::temp_directory_path() / "edgetrack_config_test_bundle";
   std::filesystem::create_directories(dir);

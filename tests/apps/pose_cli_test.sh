@@ -74,4 +74,11 @@ expect_exit 78 "camera file that is not YAML" -- "$EDGETRACK" pose --camera "$tm
 expect_exit 64 "symmetric board refused" -- "$EDGETRACK" pose --camera "$tmp/static/camera.yaml" --board 8x6:0.005 "$tmp/grey.pgm"
 expect_in "$tmp/err" "180" "symmetric board explained"
 expect_exit 64 "zero square size refused" -- "$EDGETRACK" pose --camera "$tmp/static/camera.yaml" --board 9x6:0 "$tmp/grey.pgm"
+# A tag id is range-checked before it is narrowed, and an empty one is not tag 0.
+for spec in tag36h11:4294967296:0.05 tag36h11::0.05 tag36h11:-1:0.05 tag36h11:+3:0.05 tag36h11:587:0.05; do
+  expect_exit 64 "--tag $spec refused" -- "$EDGETRACK" pose --camera "$tmp/static/camera.yaml" --tag "$spec" "$tmp/grey.pgm"
+  expect_in "$tmp/err" "--tag $spec" "--tag $spec named"
+done
+expect_exit 0 "--tag tag36h11:586:0.05 accepted" -- "$EDGETRACK" pose --camera "$tmp/static/camera.yaml" \
+  --tag tag36h11:586:0.05 "$tmp/grey.pgm"
 finish
