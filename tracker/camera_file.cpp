@@ -1,38 +1,211 @@
 // SPDX-License-Identifier: Apache-2.0
-// Reads and writes camera intrinsics in the YAML layout of OpenCV's calibration samples.
+// Reads and writes camera intrinsics in the YAML layouts of OpenCV's calibration and of ROS.
 #include "tracker/camera_file.h"
 
+#include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <map>
+#include <string_view>
 #include <system_error>
+#include <tuple>
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 
+#include "common/text_file.h"
+
 namespace edgetrack {
 namespace {
+
+// A calibration file is well under a KiB; FileStorage parses nesting recursively (a few KiB of
+// `[` overflow its stack), reads an integer beyond 32 bits as its low 32 bits, and takes the last
+// of two equal keys. So the text is read and scanned here first, and only then parsed.
+constexpr std::size_t kMaxCameraFileBytes = 64 * 1024;
+constexpr int kMaxFlowNesting = 32;      // open [ and { (or XML elements) at once
+constexpr std::size_t kMaxIndent = 128;  // leading spaces and "- " of a line: block nesting
+constexpr int kMaxRosMatrixSide = 16;
 
 void setError(std::string* error, std::string message) {
   if (error != nullptr) *error = std::move(message);
 }
 
+bool isSeparator(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ',' || c == '[' || c == ']' ||
+         c == '{' || c == '}' || c == ':';
+}
+
+// True for an integer literal (digits, an optional sign) beyond 32 bits.
+bool outOfIntRange(std::string_view token) {
+  std::size_t i = token.empty() || (token[0] != '+' && token[0] != '-') ? 0 : 1;
+  if (i == token.size()) return false;
+  for (std::size_t j = i; j < token.size(); ++j) {
+    if (token[j] < '0' || token[j] > '9') return false;
+  }
+  int64_t v = 0;
+  const auto [end, ec] = std::from_chars(token.data() + i, token.data() + token.size(), v);
+  if (ec != std::errc() || end != token.data() + token.size()) return true;
+  if (token[0] == '-') v = -v;
+  return v > INT32_MAX || v < INT32_MIN;
+}
+
+// XML: element nesting only.
+std::string scanXml(const std::string& text) {
+  int depth = 0;
+  std::size_t line = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\n') ++line;
+    if (text[i] == '<' && i + 1 < text.size()) {
+      const char next = text[i + 1];
+      if (next == '/') {
+        --depth;
+      } else if (next != '?' && next != '!' && ++depth > kMaxFlowNesting) {
+        return fmt::format("{}: elements nested more than {} deep", line, kMaxFlowNesting);
+      }
+    } else if (text[i] == '/' && i + 1 < text.size() && text[i + 1] == '>') {
+      --depth;
+    }
+  }
+  return {};
+}
+
+// YAML (and JSON, its flow style): flow nesting, block nesting by indentation, integers beyond
+// 32 bits, and a top-level key given twice. Returns "" or "LINE: why".
+std::string scanYaml(const std::string& text) {
+  std::map<std::string, std::size_t> topKeys;  // key -> first line
+  int depth = 0;
+  std::size_t line = 1;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    // The start of a line: its indentation, and a top-level key.
+    const std::size_t lineStart = i;
+    while (i < text.size() && (text[i] == ' ' || text[i] == '\t' || text[i] == '-')) ++i;
+    if (i - lineStart > kMaxIndent) {
+      return fmt::format("{}: indented or nested more than {} columns deep", line, kMaxIndent);
+    }
+    const std::size_t lineEnd = std::min(text.find('\n', lineStart), text.size());
+    if (depth == 0 && i == lineStart && i < lineEnd &&
+        std::strchr("#%.[{\"'\r", text[i]) == nullptr) {
+      const std::string_view rest(text.data() + i, lineEnd - i);
+      for (std::size_t c = rest.find(':'); c != std::string_view::npos; c = rest.find(':', c + 1)) {
+        if (c + 1 == rest.size() || rest[c + 1] == ' ' || rest[c + 1] == '\t' ||
+            rest[c + 1] == '\r') {
+          std::string key(rest.substr(0, c));
+          while (!key.empty() && (key.back() == ' ' || key.back() == '\t')) key.pop_back();
+          const auto [it, fresh] = topKeys.emplace(key, line);
+          if (!fresh) {
+            return fmt::format("{}: key {} given twice (first on line {})", line, key, it->second);
+          }
+          break;
+        }
+      }
+    }
+    // The rest of the line, and any quoted scalar that runs on past it.
+    while (i < text.size() && text[i] != '\n') {
+      const char c = text[i];
+      const bool tokenStart = i == 0 || isSeparator(text[i - 1]);
+      if (c == '#' && (i == 0 || text[i - 1] == ' ' || text[i - 1] == '\t')) {
+        i = lineEnd;
+        break;
+      }
+      if ((c == '"' || c == '\'') && tokenStart) {
+        for (++i; i < text.size(); ++i) {
+          if (text[i] == '\n') ++line;
+          if (c == '"' && text[i] == '\\') {
+            ++i;
+          } else if (text[i] == c) {
+            if (c == '\'' && i + 1 < text.size() && text[i + 1] == '\'') {
+              ++i;
+            } else {
+              break;
+            }
+          }
+        }
+        ++i;
+        continue;
+      }
+      if (c == '[' || c == '{') {
+        if (++depth > kMaxFlowNesting) {
+          return fmt::format("{}: [ and {{ nested more than {} deep", line, kMaxFlowNesting);
+        }
+      } else if ((c == ']' || c == '}') && depth > 0) {
+        --depth;
+      } else if (tokenStart && !isSeparator(c)) {
+        std::size_t e = i;
+        while (e < text.size() && !isSeparator(text[e]) && text[e] != '#') ++e;
+        const std::string_view token(text.data() + i, e - i);
+        if (outOfIntRange(token)) {
+          return fmt::format("{}: integer {} is out of range", line, token);
+        }
+        i = e;
+        continue;
+      }
+      ++i;
+    }
+    if (i < text.size()) {
+      ++line;
+      ++i;
+    }
+  }
+  return {};
+}
+
 // Reads an integer key, refusing a missing key or a non-integer value (FileStorage would silently
 // turn both into 0 or a truncated real).
-std::string readInt(const cv::FileStorage& fs, const char* key, int* value) {
-  const cv::FileNode node = fs[key];
+std::string readInt(const cv::FileNode& parent, const char* key, int* value) {
+  const cv::FileNode node = parent[key];
   if (node.empty() || node.isNone()) return fmt::format("{}: missing", key);
   if (!node.isInt()) return fmt::format("{}: must be an integer", key);
   *value = static_cast<int>(node);
   return {};
 }
 
-std::string readMatrix(const cv::FileStorage& fs, const char* key, cv::Mat* value) {
-  const cv::FileNode node = fs[key];
+// ROS's camera_info layout: {rows, cols, data} without a type.
+std::string readRosMatrix(const cv::FileNode& node, const char* key, cv::Mat* m) {
+  int rows = 0, cols = 0;
+  if (auto e = readInt(node, "rows", &rows); !e.empty()) return fmt::format("{}.{}", key, e);
+  if (auto e = readInt(node, "cols", &cols); !e.empty()) return fmt::format("{}.{}", key, e);
+  if (rows < 1 || cols < 1 || rows > kMaxRosMatrixSide || cols > kMaxRosMatrixSide) {
+    return fmt::format("{}: rows and cols must be in 1..{}, got {}x{}", key, kMaxRosMatrixSide,
+                       rows, cols);
+  }
+  const cv::FileNode data = node["data"];
+  if (!data.isSeq() || data.size() != static_cast<std::size_t>(rows * cols)) {
+    return fmt::format("{}.data: must be a list of rows x cols = {} numbers", key, rows * cols);
+  }
+  *m = cv::Mat(rows, cols, CV_64F);
+  int i = 0;
+  for (const cv::FileNode& v : data) {
+    if (!v.isReal() && !v.isInt()) {
+      return fmt::format("{}.data: element {} must be a number", key, i);
+    }
+    m->at<double>(i / cols, i % cols) = static_cast<double>(v);
+    ++i;
+  }
+  return {};
+}
+
+// An OpenCV !!opencv-matrix (with dt) or a ROS matrix (without), as CV_64F with finite values.
+std::string readMatrix(const cv::FileNode& root, const char* key, cv::Mat* value) {
+  const cv::FileNode node = root[key];
   if (node.empty() || node.isNone()) return fmt::format("{}: missing", key);
   if (!node.isMap()) return fmt::format("{}: must be an !!opencv-matrix", key);
   cv::Mat m;
-  node >> m;
+  if (const cv::FileNode dt = node["dt"]; !dt.empty()) {
+    // Only floating point: "u" would read the values as bytes (fx 500 becomes 244).
+    if (!dt.isString() || (dt.string() != "d" && dt.string() != "f")) {
+      return fmt::format("{}: dt must be d or f (floating point)", key);
+    }
+    node >> m;
+  } else if (!node["data"].empty()) {
+    if (auto e = readRosMatrix(node, key, &m); !e.empty()) return e;
+  } else {
+    return fmt::format("{}: must be an !!opencv-matrix (rows, cols, dt, data) or rows, cols, data",
+                       key);
+  }
   if (m.empty()) return fmt::format("{}: must be a non-empty !!opencv-matrix", key);
   if (m.channels() != 1) return fmt::format("{}: must have one channel", key);
   m.convertTo(*value, CV_64F);
@@ -46,13 +219,13 @@ std::string readMatrix(const cv::FileStorage& fs, const char* key, cv::Mat* valu
   return {};
 }
 
-std::string parseCamera(const cv::FileStorage& fs, CameraModel* model) {
+std::string parseCamera(const cv::FileNode& root, CameraModel* model) {
   CameraModel m;
-  if (auto e = readInt(fs, "image_width", &m.width); !e.empty()) return e;
-  if (auto e = readInt(fs, "image_height", &m.height); !e.empty()) return e;
+  if (auto e = readInt(root, "image_width", &m.width); !e.empty()) return e;
+  if (auto e = readInt(root, "image_height", &m.height); !e.empty()) return e;
 
   cv::Mat k;
-  if (auto e = readMatrix(fs, "camera_matrix", &k); !e.empty()) return e;
+  if (auto e = readMatrix(root, "camera_matrix", &k); !e.empty()) return e;
   if (k.rows != 3 || k.cols != 3)
     return fmt::format("camera_matrix: must be 3x3, got {}x{}", k.rows, k.cols);
   m.fx = k.at<double>(0, 0);
@@ -68,8 +241,20 @@ std::string parseCamera(const cv::FileStorage& fs, CameraModel* model) {
       k.at<double>(2, 2) != 1)
     return "camera_matrix: must have the form [fx 0 cx; 0 fy cy; 0 0 1]";
 
+  // ROS names its model; OpenCV's layout has none and means the same plumb-bob (Brown) model.
+  const bool ros = root["camera_matrix"]["dt"].empty();
+  const cv::FileNode modelNode = root["distortion_model"];
+  if (modelNode.empty() || modelNode.isNone()) {
+    if (ros) return "distortion_model: missing (ROS camera_info: plumb_bob)";
+  } else if (!modelNode.isString() || modelNode.string() != "plumb_bob") {
+    return fmt::format(
+        "distortion_model: only plumb_bob (k1 k2 p1 p2 k3) is supported, got {} (calibrate "
+        "with the plumb_bob model)",
+        modelNode.isString() ? modelNode.string() : std::string("a non-string"));
+  }
+
   cv::Mat d;
-  if (auto e = readMatrix(fs, "distortion_coefficients", &d); !e.empty()) return e;
+  if (auto e = readMatrix(root, "distortion_coefficients", &d); !e.empty()) return e;
   const int n = static_cast<int>(d.total());
   if ((d.rows != 1 && d.cols != 1) || (n != 4 && n != 5 && n != 8 && n != 12 && n != 14))
     return fmt::format(
@@ -86,6 +271,16 @@ std::string parseCamera(const cv::FileStorage& fs, CameraModel* model) {
           i, values[i]);
     }
   }
+  // ROS's rectification and projection matrices describe the rectified image; poses come from
+  // the raw image, so they are only checked for shape.
+  for (const auto& [key, rows, cols] :
+       {std::tuple{"rectification_matrix", 3, 3}, std::tuple{"projection_matrix", 3, 4}}) {
+    if (root[key].empty()) continue;
+    cv::Mat extra;
+    if (auto e = readMatrix(root, key, &extra); !e.empty()) return e;
+    if (extra.rows != rows || extra.cols != cols)
+      return fmt::format("{}: must be {}x{}, got {}x{}", key, rows, cols, extra.rows, extra.cols);
+  }
   if (auto e = m.validate(); !e.empty()) return e;
   *model = m;
   return {};
@@ -94,13 +289,22 @@ std::string parseCamera(const cv::FileStorage& fs, CameraModel* model) {
 }  // namespace
 
 std::optional<CameraModel> loadCameraFile(const std::string& path, std::string* error) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    setError(error, fmt::format("{}: no such file", path));
+  std::string text;
+  if (!readBoundedTextFile(path, kMaxCameraFileBytes, &text, error)) return std::nullopt;
+  const std::size_t first = text.find_first_not_of(" \t\r\n");
+  const bool xml = first != std::string::npos && text[first] == '<';
+  if (const std::string e = xml ? scanXml(text) : scanYaml(text); !e.empty()) {
+    setError(error, fmt::format("{}:{}", path, e));
     return std::nullopt;
   }
+  // FileStorage knows a file by its first bytes ("%YAML", "<?xml", "{"); ROS writes YAML without
+  // the %YAML line, so it is given one (OpenCV's line numbers then count it too).
+  if (!xml && text.compare(first == std::string::npos ? 0 : first, 1, "{") != 0 &&
+      text.compare(0, 5, "%YAML") != 0) {
+    text.insert(0, "%YAML:1.0\n");
+  }
   try {
-    cv::FileStorage fs(path, cv::FileStorage::READ);
+    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!fs.isOpened()) {
       setError(error, fmt::format("{}: cannot be read as YAML or XML", path));
       return std::nullopt;
@@ -110,7 +314,7 @@ std::optional<CameraModel> loadCameraFile(const std::string& path, std::string* 
       return std::nullopt;
     }
     CameraModel model;
-    if (auto e = parseCamera(fs, &model); !e.empty()) {
+    if (auto e = parseCamera(fs.root(), &model); !e.empty()) {
       setError(error, fmt::format("{}: {}", path, e));
       return std::nullopt;
     }

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Reads and writes camera intrinsics in the YAML layout of OpenCV's calibration samples.
+// Reads and writes camera intrinsics in the YAML layouts of OpenCV's calibration and of ROS.
 #pragma once
 
 #include <optional>
@@ -12,10 +12,15 @@ namespace edgetrack {
 /// Loads `image_width`, `image_height`, `camera_matrix` (3x3, no skew) and
 /// `distortion_coefficients` (a vector of 4, 5, 8, 12 or 14 values; the first five are
 /// k1 k2 p1 p2 k3, a missing k3 is 0, and any further coefficient must be 0 because CameraModel
-/// cannot represent the rational or thin-prism terms). Other keys (`avg_reprojection_error`,
-/// `calibration_time`, board keys) are ignored. Returns nullopt and sets *error (if non-null) to a
-/// message naming the file and the key when the file is missing, unreadable, not YAML/XML, or
-/// holds a wrong or non-finite value. Not for the frame path: it allocates.
+/// cannot represent the rational or thin-prism terms), in either of two layouts: OpenCV's
+/// (`!!opencv-matrix` with `dt` d or f) or ROS's camera_info (matrices as {rows, cols, data},
+/// `distortion_model` plumb_bob; `rectification_matrix` and `projection_matrix` are checked for
+/// shape, the raw camera matrix is the one used). Other keys (`avg_reprojection_error`,
+/// `calibration_time`, `camera_name`, board keys) are ignored. The file must be a regular file of
+/// at most 64 KiB, nest at most 32 levels, hold no integer beyond 32 bits and no top-level key
+/// twice. Returns nullopt and sets *error (if non-null) to a message naming the file and the key
+/// (or line) when the file is missing, unreadable, not YAML/XML, or holds a wrong or non-finite
+/// value. Not for the frame path: it allocates.
 std::optional<CameraModel> loadCameraFile(const std::string& path, std::string* error);
 
 /// Writes `model` in the same layout, with `rmsPx` (the calibration's RMS reprojection error,

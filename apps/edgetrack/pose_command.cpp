@@ -239,7 +239,7 @@ CommandRunner addPoseCommand(CLI::App& app) {
       "print the pose of each target (a checkerboard by default) in each image, one JSON object "
       "per line");
   sub->add_option("--camera", options->cameraPath,
-                  "camera calibration YAML (OpenCV's format); default: --config's");
+                  "camera calibration YAML (OpenCV's or ROS's layout); default: --config's");
   sub->add_option(
       "--config", options->configPath,
       "a daemon configuration: look for all its targets (boards, tags, tagged objects)");

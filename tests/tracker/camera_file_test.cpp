@@ -7,6 +7,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace edgetrack {
@@ -213,6 +214,127 @@ TEST_F(CameraFileTest, RefusesSkewAndPrincipalPointOutsideImage) {
       "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
       "   data: [ 500., 0., 719.5, 0., 510., 239.5, 0., 0., 1. ]\n";
   EXPECT_NE(loadError(writeYaml(p)).find("cx must lie inside the image"), std::string::npos);
+}
+
+// ROS's camera_calibration writes this layout (ost.yaml): no %YAML line, no !!opencv-matrix.
+constexpr const char* kRosCameraInfo = R"(image_width: 640
+image_height: 480
+camera_name: narrow_stereo
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [502.13, 0.0, 318.42,
+         0.0, 503.71, 241.27,
+         0.0, 0.0, 1.0]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [-0.1023, 0.0871, 0.0012, -0.0007, 0.0]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [1.0, 0.0, 0.0,
+         0.0, 1.0, 0.0,
+         0.0, 0.0, 1.0]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [480.31, 0.0, 317.94, 0.0,
+         0.0, 489.12, 240.63, 0.0,
+         0.0, 0.0, 1.0, 0.0]
+)";
+
+TEST_F(CameraFileTest, LoadsRosCameraInfoLayout) {
+  std::string error;
+  const auto dut_ = loadCameraFile(write("ost.yaml", kRosCameraInfo), &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->width, 640);
+  EXPECT_EQ(dut_->height, 480);
+  EXPECT_DOUBLE_EQ(dut_->fx, 502.13);  // the raw camera matrix, not the projection's
+  EXPECT_DOUBLE_EQ(dut_->fy, 503.71);
+  EXPECT_DOUBLE_EQ(dut_->cx, 318.42);
+  EXPECT_DOUBLE_EQ(dut_->cy, 241.27);
+  EXPECT_DOUBLE_EQ(dut_->distortion[0], -0.1023);
+  EXPECT_DOUBLE_EQ(dut_->distortion[1], 0.0871);
+  EXPECT_DOUBLE_EQ(dut_->distortion[2], 0.0012);
+  EXPECT_DOUBLE_EQ(dut_->distortion[3], -0.0007);
+  EXPECT_DOUBLE_EQ(dut_->distortion[4], 0.0);
+}
+
+TEST_F(CameraFileTest, RefusesRosModelsOtherThanPlumbBob) {
+  std::string text = kRosCameraInfo;
+  text.replace(text.find("plumb_bob"), 9, "rational_polynomial");
+  const std::string rational = loadError(write("ost.yaml", text));
+  EXPECT_NE(rational.find("distortion_model: only plumb_bob"), std::string::npos) << rational;
+  EXPECT_NE(rational.find("rational_polynomial"), std::string::npos) << rational;
+  text = kRosCameraInfo;
+  text.erase(text.find("distortion_model: plumb_bob\n"), 28);
+  const std::string none = loadError(write("ost.yaml", text));
+  EXPECT_NE(none.find("distortion_model: missing"), std::string::npos) << none;
+  text = kRosCameraInfo;
+  text.replace(text.find("  cols: 5"), 9, "  cols: 4");
+  const std::string count = loadError(write("ost.yaml", text));
+  EXPECT_NE(count.find("distortion_coefficients.data"), std::string::npos) << count;
+}
+
+// FileStorage parses flow nesting recursively: 33,125 `[` overflow its stack.
+TEST_F(CameraFileTest, RefusesDeepNestingBeforeParsing) {
+  const std::string flow = loadError(write("camera.yaml", "a: " + std::string(33125, '[')));
+  EXPECT_NE(flow.find("camera.yaml:1: [ and { nested more than 32 deep"), std::string::npos)
+      << flow;
+  std::string block = "a:\n";
+  for (int i = 0; i < 100; ++i) block += "- ";
+  const std::string blocks = loadError(write("camera.yaml", block + "1\n"));
+  EXPECT_NE(blocks.find("camera.yaml:2: indented or nested more than 128"), std::string::npos)
+      << blocks;
+  // Brackets in quoted strings and comments are text.
+  YamlParts p;
+  p.extra = "note: \"" + std::string(100, '[') + "\" # " + std::string(100, '{') + "\n";
+  std::string error;
+  EXPECT_TRUE(loadCameraFile(writeYaml(p), &error).has_value()) << error;
+}
+
+TEST_F(CameraFileTest, RefusesWhatIsNotASmallRegularFile) {
+  EXPECT_NE(loadError("/dev/zero").find("is a device"), std::string::npos);
+  EXPECT_NE(loadError(dir_.string()).find("is a directory"), std::string::npos);
+  const std::string fifo = (dir_ / "fifo.yaml").string();
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_NE(loadError(fifo).find("is a FIFO"), std::string::npos);
+  YamlParts p;
+  p.extra = "# " + std::string(70000, 'x') + "\n";
+  EXPECT_NE(loadError(writeYaml(p)).find("bytes allowed"), std::string::npos);
+}
+
+// FileStorage keeps the low 32 bits of a larger integer: 2^32 + 640 would read as 640.
+TEST_F(CameraFileTest, RefusesIntegersBeyond32Bits) {
+  YamlParts p;
+  p.width = "image_width: 4294967936\n";
+  const std::string e = loadError(writeYaml(p));
+  EXPECT_NE(e.find("camera.yaml:5: integer 4294967936 is out of range"), std::string::npos) << e;
+  p = {};
+  p.cameraMatrix =
+      "camera_matrix: !!opencv-matrix\n   rows: 4294967299\n   cols: 3\n   dt: d\n"
+      "   data: [ 500., 0., 319.5, 0., 510., 239.5, 0., 0., 1. ]\n";
+  EXPECT_NE(loadError(writeYaml(p)).find("out of range"), std::string::npos);
+}
+
+// dt u reads each value as a byte: fx 500 would become 255.
+TEST_F(CameraFileTest, RefusesAMatrixThatIsNotFloatingPoint) {
+  YamlParts p;
+  p.cameraMatrix =
+      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: u\n"
+      "   data: [ 500, 0, 200, 0, 510, 200, 0, 0, 1 ]\n";
+  const std::string e = loadError(writeYaml(p));
+  EXPECT_NE(e.find("camera_matrix: dt must be d or f"), std::string::npos) << e;
+}
+
+// FileStorage takes the last of two equal keys without a word.
+TEST_F(CameraFileTest, RefusesATopLevelKeyGivenTwice) {
+  YamlParts p;
+  p.extra = "image_width: 1280\n";
+  const std::string e = loadError(writeYaml(p));
+  EXPECT_NE(e.find("key image_width given twice (first on line 5)"), std::string::npos) << e;
 }
 
 TEST_F(CameraFileTest, SaveRefusesInvalidModelAndUnwritablePath) {
