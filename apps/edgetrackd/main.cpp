@@ -44,13 +44,14 @@ struct Options {
 class SignalFd {
  public:
   // Blocks SIGINT, SIGTERM and SIGHUP and reads them from a signalfd, so that shutdown and reload
-  // are events the frame loop looks at rather than asynchronous handlers racing it.
+  // are events the frame loop looks at rather than asynchronous handlers racing it. SIGUSR1,
+  // SIGUSR2 and SIGALRM go there too: their default action would end the daemon, and a stray
+  // `kill -USR1` (log rotation scripts send it) must not stop the poses.
   static int open(SignalFd* out) {
     sigset_t mask;
     sigemptyset(&mask);
-    sigaddset(&mask, SIGINT);
-    sigaddset(&mask, SIGTERM);
-    sigaddset(&mask, SIGHUP);
+    for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGUSR1, SIGUSR2, SIGALRM})
+      sigaddset(&mask, sig);
     if (pthread_sigmask(SIG_BLOCK, &mask, nullptr) != 0) return -errno;
     const int fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
     if (fd < 0) return -errno;
@@ -72,17 +73,30 @@ class SignalFd {
     return n == static_cast<ssize_t>(sizeof(info)) ? static_cast<int>(info.ssi_signo) : 0;
   }
 
-  // Blocks until a signal arrives and returns it.
-  int wait() const {
+  // Blocks until a signal that stops or reloads arrives and returns it.
+  int wait() {
     for (;;) {
       pollfd p{fd_, POLLIN, 0};
       if (poll(&p, 1, -1) < 0 && errno != EINTR) return 0;
-      if (const int sig = pending(); sig != 0) return sig;
+      if (const int sig = pending(); sig != 0 && !ignored(sig)) return sig;
     }
+  }
+
+  // True for the signals the daemon takes no action on; the first of each kind is logged.
+  bool ignored(int sig) {
+    if (sig != SIGUSR1 && sig != SIGUSR2 && sig != SIGALRM) return false;
+    const uint32_t bit = 1u << static_cast<unsigned>(sig);
+    if ((loggedIgnored_ & bit) == 0) {
+      spdlog::warn("received {}: ignored (SIGTERM or SIGINT stops, SIGHUP reloads)",
+                   strsignal(sig));
+      loggedIgnored_ |= bit;
+    }
+    return true;
   }
 
  private:
   int fd_ = -1;
+  uint32_t loggedIgnored_ = 0;  // a bit per signal number already logged
 };
 
 void setLogLevel(const Options& options, const DaemonConfig& config) {
@@ -201,7 +215,7 @@ int reload(const Options& options, SystemdNotifier& notifier, std::unique_ptr<Se
   return 0;
 }
 
-int runDaemon(const Options& options, const DaemonConfig& initial, const SignalFd& signals) {
+int runDaemon(const Options& options, const DaemonConfig& initial, SignalFd& signals) {
   SystemdNotifier notifier;
   ProgressWatchdog watchdog(notifier.watchdogUsec());
   if (watchdog.enabled()) {
@@ -224,7 +238,9 @@ int runDaemon(const Options& options, const DaemonConfig& initial, const SignalF
 
   int64_t nextStatusLineUtime = monotonicUtime();
   for (;;) {
-    if (const int sig = signals.pending(); sig == SIGHUP) {
+    if (const int sig = signals.pending(); sig != 0 && signals.ignored(sig)) {
+      continue;
+    } else if (sig == SIGHUP) {
       exitCode = reload(options, notifier, session);
       if (exitCode != kExitOk) return exitCode;
       continue;
@@ -309,6 +325,21 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("edgetrackd ") + EDGETRACK_VERSION);
   CLI11_PARSE(app, argc, argv);
 
+  // A write to a closed socket or pipe (an LCM peer gone, a closed stdout) is an error return
+  // to handle where it happens, never the end of the daemon.
+  signal(SIGPIPE, SIG_IGN);
+
+  // --check-config runs with the signals' default actions, so Ctrl-C still interrupts it.
+  if (!checkPath.empty()) {
+    const auto logging = setUpDaemonLogging(stderrIsJournal());
+    std::string error;
+    const auto config = loadConfig(checkPath, &error);
+    if (!config) return refuseConfig(error);
+    if (auto parts = buildPipelineParts(*config, &error); !parts) return refuseConfig(error);
+    std::fputs(formatConfig(*config).c_str(), stdout);
+    return kExitOk;
+  }
+
   // Before any thread exists (the logger's writer, LCM's, Mesa's): threads inherit the blocked
   // mask, so SIGTERM and SIGHUP reach only the signalfd.
   SignalFd signals;
@@ -317,15 +348,6 @@ int main(int argc, char** argv) {
   if (signalRc < 0) {
     spdlog::error("cannot set up signal handling: {}", std::strerror(-signalRc));
     return kExitRuntime;
-  }
-
-  if (!checkPath.empty()) {
-    std::string error;
-    const auto config = loadConfig(checkPath, &error);
-    if (!config) return refuseConfig(error);
-    if (auto parts = buildPipelineParts(*config, &error); !parts) return refuseConfig(error);
-    std::fputs(formatConfig(*config).c_str(), stdout);
-    return kExitOk;
   }
   if (options.configPath.empty()) {
     spdlog::error("edgetrackd: --config FILE is required (see --help)");

@@ -83,4 +83,46 @@ if [ "$monitor_rc" -ne 0 ] && grep -q "max position error" "$tmp/monitor.err"; t
 else
   fail "negative control passed the check (exit $monitor_rc): $(grep summary "$tmp/monitor.out")"
 fi
+# wait_for FILE TEXT: up to 60 s for TEXT to appear in FILE (the log of the daemon $daemon);
+# false if it does not, or if the daemon ended without writing it.
+wait_for() {
+  local waited=0
+  until grep -qF -- "$2" "$1"; do
+    [ $waited -ge 600 ] && return 1
+    kill -0 "$daemon" 2>/dev/null || { grep -qF -- "$2" "$1"; return; }
+    sleep 0.1
+    waited=$((waited + 1))
+  done
+}
+
+# Signals without a meaning for the daemon leave it running: SIGPIPE silently, SIGUSR1, SIGUSR2
+# and SIGALRM with a log line each. A reload with a file toml11 could not parse (6000 nested [)
+# is refused and the running configuration stays; then SIGTERM still stops it with exit 0.
+sed 's|^url = .*|url = "memq://"|' "$tmp/daemon.toml" >"$tmp/signals.toml"
+"$EDGETRACKD" --config "$tmp/signals.toml" 2>"$tmp/signals.err" &
+daemon=$!
+if wait_for "$tmp/signals.err" "running:"; then
+  kill -PIPE "$daemon"
+  for sig in USR1 USR2 ALRM; do kill -"$sig" "$daemon"; done
+  for name in "User defined signal 1" "User defined signal 2" "Alarm clock"; do
+    wait_for "$tmp/signals.err" "received $name: ignored" &&
+      pass "$name logged and ignored" || fail "no log line for $name"
+  done
+  kill -0 "$daemon" 2>/dev/null && pass "daemon survives SIGPIPE, SIGUSR1, SIGUSR2, SIGALRM" ||
+    fail "daemon ended by a signal it should ignore"
+  { cat "$tmp/signals.toml"; printf 'x = '; printf '%*s' 6000 '' | tr ' ' '['; } >"$tmp/deep.toml"
+  mv "$tmp/deep.toml" "$tmp/signals.toml"
+  kill -HUP "$daemon"
+  wait_for "$tmp/signals.err" "reload refused" && pass "reload of a 6000-deep file refused" ||
+    fail "no refusal logged for the deep file"
+  expect_in "$tmp/signals.err" "nested more than 32" "the refusal says why"
+  kill -0 "$daemon" 2>/dev/null && pass "daemon survives the refused reload" ||
+    fail "daemon ended by the reload"
+else
+  fail "daemon did not start: $(tail -5 "$tmp/signals.err")"
+fi
+kill -TERM "$daemon" 2>/dev/null
+wait "$daemon"
+rc=$?
+[ "$rc" = 0 ] && pass "daemon exits 0 on SIGTERM after them" || fail "daemon exit: $rc"
 finish
