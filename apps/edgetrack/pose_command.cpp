@@ -11,11 +11,11 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "apps/common/config.h"
 #include "apps/common/exit_codes.h"
+#include "apps/common/image_file.h"
 #include "apps/common/setup.h"
 #include "apps/edgetrack/commands.h"
 #include "tracker/board.h"
@@ -34,29 +34,6 @@ struct PoseOptions {
   double maxReprojectionPx = 1.0;
   std::vector<std::string> images;
 };
-
-// Reads an image as 8-bit grey. OpenCV's imread returns an empty Mat for anything it cannot
-// decode (missing, unreadable, truncated, not an image); that becomes a message, never a crash.
-cv::Mat readGray(const std::string& path, std::string* error) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) {
-    *error = "no such file";
-    return {};
-  }
-  if (std::filesystem::is_directory(path, ec)) {
-    *error = "is a directory";
-    return {};
-  }
-  cv::Mat image;
-  try {
-    image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  } catch (const cv::Exception& e) {
-    *error = fmt::format("cannot decode: {}", e.what());
-    return {};
-  }
-  if (image.empty()) *error = "cannot read or decode as an image";
-  return image;
-}
 
 void printLine(const nlohmann::json& line) {
   std::fputs(line.dump().c_str(), stdout);
@@ -174,11 +151,17 @@ int runPose(const PoseOptions& o) {
   }
   const bool several = config.targets.size() > 1 || config.targets[0].kind != "checkerboard";
 
+  const auto jpeg = MjpegDecoder::create(&error);
+  if (!jpeg) {
+    std::fprintf(stderr, "edgetrack pose: %s\n", error.c_str());
+    return kExitRuntime;
+  }
+
   int exitCode = kExitOk;
   TrackResult result;
   for (const std::string& path : o.images) {
     std::string readError;
-    const cv::Mat gray = readGray(path, &readError);
+    const cv::Mat gray = readGrayImage(path, *jpeg, &readError);
     if (gray.empty()) {
       reportUnusable(path, readError);
       exitCode = kExitDataError;
