@@ -74,9 +74,9 @@ f=$(conf deep "$good"'x = '"$(printf '%*s' 6000 '' | tr ' ' '[')")
 expect_exit 78 "6000 nested [ refused" -- "$EDGETRACKD" --check-config "$f"
 expect_in "$tmp/err" "deep.toml:5: arrays and inline tables nested more than 32" "nesting named with its line"
 mkfifo "$tmp/fifo.toml"
-expect_exit 78 "a FIFO refused" -- timeout 20 "$EDGETRACKD" --check-config "$tmp/fifo.toml"
+expect_exit 78 "a FIFO refused" -- timeout -k 5 20 "$EDGETRACKD" --check-config "$tmp/fifo.toml"
 expect_in "$tmp/err" "fifo.toml: cannot read: is a FIFO" "FIFO explained"
-expect_exit 78 "/dev/zero refused" -- timeout 20 "$EDGETRACKD" --check-config /dev/zero
+expect_exit 78 "/dev/zero refused" -- timeout -k 5 20 "$EDGETRACKD" --check-config /dev/zero
 expect_in "$tmp/err" "is a device" "device explained"
 expect_exit 78 "a directory refused" -- "$EDGETRACKD" --check-config "$tmp"
 expect_in "$tmp/err" "is a directory" "directory explained"

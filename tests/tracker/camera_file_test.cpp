@@ -280,8 +280,9 @@ TEST_F(CameraFileTest, RefusesRosModelsOtherThanPlumbBob) {
 
 // FileStorage parses flow nesting recursively: 33,125 `[` overflow its stack.
 TEST_F(CameraFileTest, RefusesDeepNestingBeforeParsing) {
-  const std::string flow = loadError(write("camera.yaml", "a: " + std::string(33125, '[')));
-  EXPECT_NE(flow.find("camera.yaml:1: [ and { nested more than 32 deep"), std::string::npos)
+  const std::string flow =
+      loadError(write("camera.yaml", "%YAML:1.0\na: " + std::string(33125, '[')));
+  EXPECT_NE(flow.find("camera.yaml:2: [ and { nested more than 32 deep"), std::string::npos)
       << flow;
   std::string block = "a:\n";
   for (int i = 0; i < 100; ++i) block += "- ";
