@@ -3,6 +3,7 @@
 #include "apps/common/config.h"
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -28,6 +29,8 @@ using TableReader = TomlTableReader;
 
 // The tracker's and the status message's capacity (kMaxTargets, lcmt_status.MAX_TARGETS).
 constexpr std::size_t kMaxConfigTargets = 16;
+// LCM_MAX_CHANNEL_NAME_LENGTH in lcm.h.
+constexpr std::size_t kMaxLcmChannelBytes = 63;
 
 void readSim(TableReader& r, SimSourceConfig& s) {
   r.getInt("width", s.width, 16, 16384);
@@ -354,6 +357,27 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
     for (const char* key : {"pose_channel", "status_channel", "truth_channel"}) {
       if (const toml::value* v = r.find(key); v && v->as_string().str.empty())
         r.fail(*v, key, "must not be empty");
+    }
+    // LCM refuses to publish on a longer name, and two message types on one channel would be
+    // decoded as each other by every subscriber.
+    const std::array<std::pair<const char*, const std::string*>, 3> channels{
+        {{"pose_channel", &c.lcm.poseChannel},
+         {"status_channel", &c.lcm.statusChannel},
+         {"truth_channel", &c.lcm.truthChannel}}};
+    for (std::size_t i = 0; i < channels.size(); ++i) {
+      const auto& [key, name] = channels[i];
+      const toml::value* v = r.find(key);
+      if (name->size() > kMaxLcmChannelBytes) {
+        r.fail(v ? *v : *l, key,
+               fmt::format("must be at most {} bytes (LCM's limit), got {}", kMaxLcmChannelBytes,
+                           name->size()));
+      }
+      for (std::size_t j = 0; j < i; ++j) {
+        if (*channels[j].second == *name) {
+          r.fail(v ? *v : *l, key,
+                 fmt::format("must differ from {} (both are \"{}\")", channels[j].first, *name));
+        }
+      }
     }
     r.finish();
   }

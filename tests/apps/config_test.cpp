@@ -445,6 +445,29 @@ TEST(ConfigTest, IntegersOutOfRangeAreRefusedNotWrapped) {
   EXPECT_NE(ids.find("tag_ids"), std::string::npos) << ids;
 }
 
+// LCM refuses a channel name over 63 bytes at publish time; two message types on one channel
+// would be decoded as each other.
+TEST(ConfigTest, ChannelNamesAreCheckedAtConfigTime) {
+  const std::string lcm = std::string(kMinimal) + "[lcm]\n";
+  const std::string longName = errorOf(lcm + "pose_channel = \"" + std::string(64, 'P') + "\"\n");
+  EXPECT_NE(longName.find("test.toml:8: lcm.pose_channel: must be at most 63 bytes"),
+            std::string::npos)
+      << longName;
+  std::string error;
+  const auto dut_ =
+      parseConfig(lcm + "truth_channel = \"" + std::string(63, 'T') + "\"\n", "test.toml", &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->lcm.truthChannel.size(), 63u);
+  const std::string same = errorOf(lcm + "status_channel = \"EDGETRACK_POSE\"\n");
+  EXPECT_NE(same.find("lcm.status_channel: must differ from pose_channel"), std::string::npos)
+      << same;
+  const std::string truth =
+      errorOf(lcm + "pose_channel = \"A\"\nstatus_channel = \"B\"\ntruth_channel = \"B\"\n");
+  EXPECT_NE(truth.find("test.toml:10: lcm.truth_channel: must differ from status_channel"),
+            std::string::npos)
+      << truth;
+}
+
 TEST(ConfigTest, TagBundleReadsItsLayoutRelativeToTheConfig) {
   const auto dir = std::filesystem::temp_directory_path() / "edgetrack_config_test_bundle";
   std::filesystem::create_directories(dir);
