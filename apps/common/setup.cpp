@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "capture/libcamera_source.h"
 #include "capture/v4l2_source.h"
@@ -223,6 +224,16 @@ std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, st
     auto loaded = loadCameraFile(config.calibrationPath, error);
     if (!loaded) return nullptr;
     parts->camera = *loaded;
+    // The tracker refuses every frame of another size; said here once, or the daemon would sit
+    // in CALIBRATION_MISMATCH with nothing in its log.
+    if (!camera && (loaded->width != rendered.width || loaded->height != rendered.height)) {
+      spdlog::warn(
+          "{}: the synthetic source renders {}x{} but the calibration {} is for {}x{}: no frame "
+          "will be posed (status CALIBRATION_MISMATCH); set [source.sim] width and height to the "
+          "calibration's",
+          config.path, rendered.width, rendered.height, config.calibrationPath, loaded->width,
+          loaded->height);
+    }
   }
 
   SimSource::Config sc;

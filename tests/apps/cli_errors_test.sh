@@ -81,6 +81,21 @@ expect_in "$tmp/err" "is a device" "device explained"
 expect_exit 78 "a directory refused" -- "$EDGETRACKD" --check-config "$tmp"
 expect_in "$tmp/err" "is a directory" "directory explained"
 
+# A synthetic source with a calibration of another size never poses a frame: it is said once.
+f=$(conf simsize '[source]
+kind = "sim"
+[source.sim]
+width = 640
+height = 480
+[camera]
+calibration = "cam.yaml"
+[[target]]
+id = 1
+')
+sed -i 's/-935.3/935.3/' "$tmp/cam.yaml"
+expect_exit 0 "a sim calibration of another size still validates" -- "$EDGETRACKD" --check-config "$f"
+expect_in "$tmp/err" "renders 640x480 but the calibration" "the size mismatch is logged"
+
 expect_exit 64 "no --config is a usage error" -- "$EDGETRACKD"
 
 expect_exit 0 "--version" -- "$EDGETRACKD" --version
