@@ -2,12 +2,14 @@
 // Reads and writes camera intrinsics in the YAML layouts of OpenCV's calibration and of ROS.
 #include "tracker/camera_file.h"
 
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string_view>
 #include <system_error>
@@ -357,6 +359,42 @@ bool saveCameraFile(const std::string& path, const CameraModel& model, double rm
     setError(error, fmt::format("{}: cannot write: {}", path, e.err));
     return false;
   }
+}
+
+bool saveRosCameraFile(const std::string& path, const CameraModel& model,
+                       const std::string& cameraName, std::string* error) {
+  if (auto e = model.validate(); !e.empty()) {
+    setError(error, fmt::format("{}: refusing to save an invalid camera: {}", path, e));
+    return false;
+  }
+  if (cameraName.empty() ||
+      cameraName.find_first_not_of(
+          "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") !=
+          std::string::npos) {
+    setError(error, fmt::format("{}: camera name \"{}\" must be letters, digits, _ or -", path,
+                                cameraName));
+    return false;
+  }
+  const auto& d = model.distortion;
+  // {} writes the shortest text that reads back to the same double. The projection matrix is the
+  // camera matrix itself: the rectified image keeps the raw image's focal length and centre.
+  const std::string text = fmt::format(
+      "image_width: {}\nimage_height: {}\ncamera_name: {}\ncamera_matrix:\n  rows: 3\n"
+      "  cols: 3\n  data: [{}, 0.0, {}, 0.0, {}, {}, 0.0, 0.0, 1.0]\n"
+      "distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n"
+      "  data: [{}, {}, {}, {}, {}]\nrectification_matrix:\n  rows: 3\n  cols: 3\n"
+      "  data: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]\nprojection_matrix:\n  rows: 3\n"
+      "  cols: 4\n  data: [{}, 0.0, {}, 0.0, 0.0, {}, {}, 0.0, 0.0, 0.0, 1.0, 0.0]\n",
+      model.width, model.height, cameraName, model.fx, model.cx, model.fy, model.cy, d[0], d[1],
+      d[2], d[3], d[4], model.fx, model.cx, model.fy, model.cy);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  if (!out) {
+    setError(error, fmt::format("{}: cannot write: {}", path, std::strerror(errno)));
+    return false;
+  }
+  return true;
 }
 
 }  // namespace edgetrack

@@ -29,4 +29,11 @@ std::optional<CameraModel> loadCameraFile(const std::string& path, std::string* 
 bool saveCameraFile(const std::string& path, const CameraModel& model, double rmsPx,
                     std::string* error);
 
+/// Writes `model` in ROS's camera_info layout (what camera_calibration writes and
+/// camera_info_manager reads): plumb_bob distortion, an identity rectification and the camera
+/// matrix as the projection. `cameraName` must be a plain YAML word (letters, digits, _ -).
+/// Refuses a model that fails CameraModel::validate(). Returns false and sets *error on failure.
+bool saveRosCameraFile(const std::string& path, const CameraModel& model,
+                       const std::string& cameraName, std::string* error);
+
 }  // namespace edgetrack

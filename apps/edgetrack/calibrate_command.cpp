@@ -32,6 +32,8 @@ struct CalibrateOptions {
   std::string profile;
   std::string boardText = "9x6:0.005";
   std::string outPath;
+  bool ros = false;  ///< --out in ROS's camera_info layout
+  std::string rosCameraName = "camera";
   std::string saveImagesDir;
   double outlierFactor = 3.0;
   int minViews = 8;
@@ -323,7 +325,9 @@ int runCalibrate(const CalibrateOptions& o) {
       used, fit.rmsPx, c.fx, c.fy, c.cx, c.cy, c.distortion[0], c.distortion[1], c.distortion[2],
       c.distortion[3], c.distortion[4], o.freeK3 ? "" : " (fixed)");
   if (!o.outPath.empty()) {
-    if (!saveCameraFile(o.outPath, c, fit.rmsPx, &error)) {
+    const bool saved = o.ros ? saveRosCameraFile(o.outPath, c, o.rosCameraName, &error)
+                             : saveCameraFile(o.outPath, c, fit.rmsPx, &error);
+    if (!saved) {
       std::fprintf(stderr, "edgetrack calibrate: %s\n", error.c_str());
       return kExitRuntime;
     }
@@ -382,6 +386,9 @@ CommandRunner addCalibrateCommand(CLI::App& app) {
   sub->add_option("-b,--board", o->boardText, "--images: the board, inner corners and square size")
       ->capture_default_str();
   sub->add_option("-o,--out", o->outPath, "the camera YAML to write");
+  sub->add_flag("--ros", o->ros, "write --out in ROS's camera_info layout (default: OpenCV's)");
+  sub->add_option("--ros-camera-name", o->rosCameraName, "--ros: its camera_name")
+      ->capture_default_str();
   sub->add_option("--save-images", o->saveImagesDir, "also write the views as PNG files here");
   sub->add_option("--outlier-factor", o->outlierFactor,
                   "reject views whose RMS error exceeds this many times the median")

@@ -338,6 +338,34 @@ TEST_F(CameraFileTest, RefusesATopLevelKeyGivenTwice) {
   EXPECT_NE(e.find("key image_width given twice (first on line 5)"), std::string::npos) << e;
 }
 
+TEST_F(CameraFileTest, RosLayoutRoundTripsThroughSave) {
+  CameraModel model = CameraModel::fromVerticalFov(1280, 720, 55.0);
+  model.fx += 0.375;
+  model.cy = 361.0625;
+  model.distortion = {-0.21, 0.047, 0.00031, -0.00052, 1e-05};
+  const std::string path = (dir_ / "ost.yaml").string();
+  std::string error;
+  ASSERT_TRUE(saveRosCameraFile(path, model, "left_cam", &error)) << error;
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text.rfind("image_width: 1280\n", 0), 0u) << text;  // no %YAML line, as ROS writes
+  EXPECT_NE(text.find("camera_name: left_cam\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("distortion_model: plumb_bob\n"), std::string::npos) << text;
+  const auto dut_ = loadCameraFile(path, &error);
+  ASSERT_TRUE(dut_.has_value()) << error << "\n" << text;
+  EXPECT_EQ(dut_->width, 1280);
+  EXPECT_EQ(dut_->height, 720);
+  EXPECT_EQ(dut_->fx, model.fx);  // exact: the shortest text that reads back the same
+  EXPECT_EQ(dut_->fy, model.fy);
+  EXPECT_EQ(dut_->cx, model.cx);
+  EXPECT_EQ(dut_->cy, model.cy);
+  EXPECT_EQ(dut_->distortion, model.distortion);
+  EXPECT_FALSE(saveRosCameraFile(path, model, "left cam: x", &error));
+  EXPECT_NE(error.find("camera name"), std::string::npos) << error;
+  model.fx = -1;
+  EXPECT_FALSE(saveRosCameraFile(path, model, "left_cam", &error));
+}
+
 TEST_F(CameraFileTest, SaveRefusesInvalidModelAndUnwritablePath) {
   CameraModel model = CameraModel::fromVerticalFov(640, 480, 60.0);
   std::string error;
