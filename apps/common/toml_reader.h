@@ -179,7 +179,7 @@ inline std::string checkTomlShape(const std::string& text, const std::string& na
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (c == '\n') ++line;
-    if (inKey && c != '\n' && ++keyBytes > kMaxTomlKeyBytes) {
+    if (inKey && c != '\n' && c != '=' && ++keyBytes > kMaxTomlKeyBytes) {
       return fmt::format("{}:{}: a key longer than {} bytes", name, keyLine, kMaxTomlKeyBytes);
     }
     switch (in) {

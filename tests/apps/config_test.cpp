@@ -402,6 +402,12 @@ TEST(ConfigTest, VeryLongKeyIsRefusedBeforeParsing) {
   EXPECT_NE(dotted.find("test.toml:7: a key longer than 1024 bytes"), std::string::npos) << dotted;
   const std::string header = errorOf(std::string(kMinimal) + "[" + key + "]\n");
   EXPECT_NE(header.find("test.toml:7: a key longer than 1024 bytes"), std::string::npos) << header;
+  // 1024 bytes, the space before `=` included, are still parsed (and refused as unknown here).
+  const std::string longest = "b" + std::string(1022, 'c') + " = 1\n";
+  const std::string atLimit = errorOf(std::string(kMinimal) + longest);
+  EXPECT_NE(atLimit.find("unknown key"), std::string::npos) << atLimit.substr(0, 200);
+  const std::string overLimit = errorOf(std::string(kMinimal) + "b" + longest);
+  EXPECT_NE(overLimit.find("a key longer than 1024 bytes"), std::string::npos);
 }
 
 // Only a regular file of at most 1 MiB is read: a FIFO would block, /dev/zero never end.
