@@ -3,6 +3,7 @@
 #include "apps/common/config.h"
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -29,6 +30,8 @@ using TableReader = TomlTableReader;
 
 // The tracker's and the status message's capacity (kMaxTargets, lcmt_status.MAX_TARGETS).
 constexpr std::size_t kMaxConfigTargets = 16;
+// LCM_MAX_CHANNEL_NAME_LENGTH in lcm.h.
+constexpr std::size_t kMaxLcmChannelBytes = 63;
 
 void readSim(TableReader& r, SimSourceConfig& s) {
   r.getInt("width", s.width, 16, 16384);
@@ -77,7 +80,7 @@ void readV4l2(TableReader& r, const toml::value& at, V4l2Settings& v) {
       if (value.is_boolean()) {
         ctl.value = value.as_boolean() ? 1 : 0;
       } else if (value.is_integer()) {
-        ctl.value = value.as_integer();
+        ctl.value = r.integer(value, "controls." + name);
       } else {
         r.fail(value, "controls." + name, "must be an integer or true/false");
       }
@@ -119,8 +122,16 @@ void readCheckerboard(TableReader& r, const toml::value& at, TargetConfig& t) {
         !ic->as_array()[1].is_integer()) {
       r.fail(*ic, "inner_corners", "must be two integers, [columns, rows], e.g. [9, 6]");
     }
-    t.innerCornersX = static_cast<int>(ic->as_array()[0].as_integer());
-    t.innerCornersY = static_cast<int>(ic->as_array()[1].as_integer());
+    // Range-checked before narrowing: 2^32 + 9 must not become 9.
+    const int64_t x = r.integer(ic->as_array()[0], "inner_corners");
+    const int64_t y = r.integer(ic->as_array()[1], "inner_corners");
+    for (const int64_t n : {x, y}) {
+      if (n < INT32_MIN || n > INT32_MAX) {
+        r.fail(*ic, "inner_corners", fmt::format("{} inner corners is out of range", n));
+      }
+    }
+    t.innerCornersX = static_cast<int>(x);
+    t.innerCornersY = static_cast<int>(y);
   }
   r.getDouble("square_size_m", t.squareSizeM, 0.0, 10.0, true);
   r.getDouble("margin_m", t.marginM, 0.0, 10.0);
@@ -157,8 +168,8 @@ int readAprilTag(TableReader& r, const toml::value& at, TargetConfig& t) {
         !range->as_array()[1].is_integer()) {
       r.fail(*range, "tag_ids", "must be two integers, [first, last], e.g. [0, 5]");
     }
-    const int64_t first = range->as_array()[0].as_integer();
-    const int64_t end = range->as_array()[1].as_integer();
+    const int64_t first = r.integer(range->as_array()[0], "tag_ids");
+    const int64_t end = r.integer(range->as_array()[1], "tag_ids");
     if (first < 0 || end > maxId || end < first) {
       r.fail(*range, "tag_ids",
              fmt::format("must satisfy 0 <= first <= last <= {} ({} ids), got [{}, {}]", maxId,
@@ -352,6 +363,27 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
     for (const char* key : {"pose_channel", "status_channel", "truth_channel"}) {
       if (const toml::value* v = r.find(key); v && v->as_string().str.empty())
         r.fail(*v, key, "must not be empty");
+    }
+    // LCM refuses to publish on a longer name, and two message types on one channel would be
+    // decoded as each other by every subscriber.
+    const std::array<std::pair<const char*, const std::string*>, 3> channels{
+        {{"pose_channel", &c.lcm.poseChannel},
+         {"status_channel", &c.lcm.statusChannel},
+         {"truth_channel", &c.lcm.truthChannel}}};
+    for (std::size_t i = 0; i < channels.size(); ++i) {
+      const auto& [key, name] = channels[i];
+      const toml::value* v = r.find(key);
+      if (name->size() > kMaxLcmChannelBytes) {
+        r.fail(v ? *v : *l, key,
+               fmt::format("must be at most {} bytes (LCM's limit), got {}", kMaxLcmChannelBytes,
+                           name->size()));
+      }
+      for (std::size_t j = 0; j < i; ++j) {
+        if (*channels[j].second == *name) {
+          r.fail(v ? *v : *l, key,
+                 fmt::format("must differ from {} (both are \"{}\")", channels[j].first, *name));
+        }
+      }
     }
     r.finish();
   }

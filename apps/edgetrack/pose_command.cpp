@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // edgetrack pose: the prototype's "submit a picture, get a pose" as a command over image files.
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -9,11 +11,11 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "apps/common/config.h"
 #include "apps/common/exit_codes.h"
+#include "apps/common/image_file.h"
 #include "apps/common/setup.h"
 #include "apps/edgetrack/commands.h"
 #include "tracker/board.h"
@@ -33,29 +35,6 @@ struct PoseOptions {
   double maxReprojectionPx = 1.0;
   std::vector<std::string> images;
 };
-
-// Reads an image as 8-bit grey. OpenCV's imread returns an empty Mat for anything it cannot
-// decode (missing, unreadable, truncated, not an image); that becomes a message, never a crash.
-cv::Mat readGray(const std::string& path, std::string* error) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) {
-    *error = "no such file";
-    return {};
-  }
-  if (std::filesystem::is_directory(path, ec)) {
-    *error = "is a directory";
-    return {};
-  }
-  cv::Mat image;
-  try {
-    image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  } catch (const cv::Exception& e) {
-    *error = fmt::format("cannot decode: {}", e.what());
-    return {};
-  }
-  if (image.empty()) *error = "cannot read or decode as an image";
-  return image;
-}
 
 void printLine(const nlohmann::json& line) {
   std::fputs(line.dump().c_str(), stdout);
@@ -116,16 +95,24 @@ bool targetsOf(const PoseOptions& o, DaemonConfig& config, std::string* error) {
     t.kind = "apriltag";
     const auto family =
         c2 == std::string::npos ? std::nullopt : tagFamilyFromName(spec.substr(0, c1));
-    char* end = nullptr;
-    if (family) {
-      t.family = *family;
-      t.tagId = static_cast<int>(std::strtol(spec.c_str() + c1 + 1, &end, 10));
-    }
-    if (!family || end != spec.c_str() + c2 || t.tagId < 0 ||
-        t.tagId >= tagFamilyIdCount(t.family)) {
+    if (!family) {
       *error = fmt::format("--tag {}: give FAMILY:ID:SIZE_M, e.g. tag36h11:0:0.05", spec);
       return false;
     }
+    t.family = *family;
+    // Digits only, range-checked before narrowing: "" or 2^32 must not become tag 0.
+    const char* idBegin = spec.data() + c1 + 1;
+    const char* idEnd = spec.data() + c2;
+    int64_t id = -1;
+    const auto [idStop, ec] = std::from_chars(idBegin, idEnd, id);
+    if (idBegin == idEnd || ec != std::errc() || idStop != idEnd || id < 0 ||
+        id >= tagFamilyIdCount(t.family)) {
+      *error = fmt::format("--tag {}: the id must be a number in 0..{} ({})", spec,
+                           tagFamilyIdCount(t.family) - 1, tagFamilyName(t.family));
+      return false;
+    }
+    t.tagId = static_cast<int>(id);
+    char* end = nullptr;
     t.tagSizeM = std::strtod(spec.c_str() + c2 + 1, &end);
     if (*end != '\0' || !(t.tagSizeM > 0)) {
       *error = fmt::format("--tag {}: the size must be metres > 0", spec);
@@ -172,11 +159,17 @@ int runPose(const PoseOptions& o) {
   }
   const bool several = config.targets.size() > 1 || config.targets[0].kind != "checkerboard";
 
+  const auto jpeg = MjpegDecoder::create(&error);
+  if (!jpeg) {
+    std::fprintf(stderr, "edgetrack pose: %s\n", error.c_str());
+    return kExitRuntime;
+  }
+
   int exitCode = kExitOk;
   TrackResult result;
   for (const std::string& path : o.images) {
     std::string readError;
-    const cv::Mat gray = readGray(path, &readError);
+    const cv::Mat gray = readGrayImage(path, *jpeg, &readError);
     if (gray.empty()) {
       reportUnusable(path, readError);
       exitCode = kExitDataError;
@@ -237,7 +230,7 @@ CommandRunner addPoseCommand(CLI::App& app) {
       "print the pose of each target (a checkerboard by default) in each image, one JSON object "
       "per line");
   sub->add_option("--camera", options->cameraPath,
-                  "camera calibration YAML (OpenCV's format); default: --config's");
+                  "camera calibration YAML (OpenCV's or ROS's layout); default: --config's");
   sub->add_option(
       "--config", options->configPath,
       "a daemon configuration: look for all its targets (boards, tags, tagged objects)");

@@ -75,6 +75,34 @@ expect_exit 78 "bad LCM url refused by --check-config" -- "$EDGETRACKD" --check-
 expect_in "$tmp/err" 'url.toml:6: lcm.url: "udpm://239.255.76.67:7667?tll=1": unknown udpm option' \
   "bad LCM url named with its line"
 
+# Inputs bounded before they are parsed: deep nesting (toml11 recurses into it), and only a
+# regular file of at most 1 MiB. `timeout` bounds a hang on a FIFO should that ever come back.
+f=$(conf deep "$good"'x = '"$(printf '%*s' 6000 '' | tr ' ' '[')")
+expect_exit 78 "6000 nested [ refused" -- "$EDGETRACKD" --check-config "$f"
+expect_in "$tmp/err" "deep.toml:5: arrays and inline tables nested more than 32" "nesting named with its line"
+mkfifo "$tmp/fifo.toml"
+expect_exit 78 "a FIFO refused" -- timeout -k 5 20 "$EDGETRACKD" --check-config "$tmp/fifo.toml"
+expect_in "$tmp/err" "fifo.toml: cannot read: is a FIFO" "FIFO explained"
+expect_exit 78 "/dev/zero refused" -- timeout -k 5 20 "$EDGETRACKD" --check-config /dev/zero
+expect_in "$tmp/err" "is a device" "device explained"
+expect_exit 78 "a directory refused" -- "$EDGETRACKD" --check-config "$tmp"
+expect_in "$tmp/err" "is a directory" "directory explained"
+
+# A synthetic source with a calibration of another size never poses a frame: it is said once.
+f=$(conf simsize '[source]
+kind = "sim"
+[source.sim]
+width = 640
+height = 480
+[camera]
+calibration = "cam.yaml"
+[[target]]
+id = 1
+')
+sed -i 's/-935.3/935.3/' "$tmp/cam.yaml"
+expect_exit 0 "a sim calibration of another size still validates" -- "$EDGETRACKD" --check-config "$f"
+expect_in "$tmp/err" "renders 640x480 but the calibration" "the size mismatch is logged"
+
 expect_exit 64 "no --config is a usage error" -- "$EDGETRACKD"
 
 expect_exit 0 "--version" -- "$EDGETRACKD" --version

@@ -2,6 +2,8 @@
 // Tests of the daemon's configuration parser: defaults, and a clear message for every bad input.
 #include "apps/common/config.h"
 
+#include <sys/stat.h>
+
 #include <filesystem>
 #include <fstream>
 
@@ -397,6 +399,105 @@ TEST(ConfigTest, BadAprilTagTargetsAreRefused) {
   EXPECT_NE(errorOf(tag + "tag_id = 1\nsize_m = 0.05\n[apriltag]\nmax_hamming = 3\n")
                 .find("apriltag.max_hamming"),
             std::string::npos);
+}
+
+// toml11 parses nesting recursively: thousands of `[` overflow its stack, so the text is refused
+// before it is parsed, naming the file and the line.
+TEST(ConfigTest, DeepNestingIsRefusedBeforeParsing) {
+  const std::string arrays = errorOf(std::string(kMinimal) + "x = " + std::string(6000, '['));
+  EXPECT_NE(arrays.find("test.toml:7:"), std::string::npos) << arrays;
+  EXPECT_NE(arrays.find("nested more than 32"), std::string::npos) << arrays;
+  std::string tables = std::string(kMinimal) + "x = ";
+  for (int i = 0; i < 3000; ++i) tables += "{a = ";
+  const std::string inline_ = errorOf(tables);
+  EXPECT_NE(inline_.find("nested more than 32"), std::string::npos) << inline_;
+  // Brackets in strings and comments are text, and 32 levels are still read.
+  const std::string quoted = errorOf(std::string(kMinimal) + "colour = \"" + std::string(100, '[') +
+                                     "\" # " + std::string(100, '{') + "\n");
+  EXPECT_NE(quoted.find("unknown key"), std::string::npos) << quoted;
+  const std::string deep32 =
+      errorOf(std::string(kMinimal) + "x = " + std::string(32, '[') + std::string(32, ']') + "\n");
+  EXPECT_NE(deep32.find("target[0].x: unknown key"), std::string::npos) << deep32;
+}
+
+// A long dotted key costs toml11 time far beyond its length (a minute for 200 KB).
+TEST(ConfigTest, VeryLongKeyIsRefusedBeforeParsing) {
+  std::string key = "a";
+  while (key.size() < 20000) key += ".a";
+  const std::string dotted = errorOf(std::string(kMinimal) + key + " = 1\n");
+  EXPECT_NE(dotted.find("test.toml:7: a key longer than 1024 bytes"), std::string::npos) << dotted;
+  const std::string header = errorOf(std::string(kMinimal) + "[" + key + "]\n");
+  EXPECT_NE(header.find("test.toml:7: a key longer than 1024 bytes"), std::string::npos) << header;
+  // 1024 bytes, the space before `=` included, are still parsed (and refused as unknown here).
+  const std::string longest = "b" + std::string(1022, 'c') + " = 1\n";
+  const std::string atLimit = errorOf(std::string(kMinimal) + longest);
+  EXPECT_NE(atLimit.find("unknown key"), std::string::npos) << atLimit.substr(0, 200);
+  const std::string overLimit = errorOf(std::string(kMinimal) + "b" + longest);
+  EXPECT_NE(overLimit.find("a key longer than 1024 bytes"), std::string::npos);
+}
+
+// Only a regular file of at most 1 MiB is read: a FIFO would block, /dev/zero never end.
+TEST(ConfigTest, OnlyABoundedRegularFileIsRead) {
+  const auto dir = std::filesystem::temp_directory_path() / "edgetrack_config_test_files";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::string error;
+  EXPECT_FALSE(loadConfig(dir.string(), &error).has_value());
+  EXPECT_NE(error.find("is a directory"), std::string::npos) << error;
+  EXPECT_FALSE(loadConfig("/dev/zero", &error).has_value());
+  EXPECT_NE(error.find("/dev/zero: cannot read: is a device"), std::string::npos) << error;
+  const std::string fifo = (dir / "fifo.toml").string();
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_FALSE(loadConfig(fifo, &error).has_value());
+  EXPECT_NE(error.find("is a FIFO"), std::string::npos) << error;
+  const std::string big = (dir / "big.toml").string();
+  std::ofstream(big) << kMinimal << "# " << std::string(1 << 20, 'x') << "\n";
+  EXPECT_FALSE(loadConfig(big, &error).has_value());
+  EXPECT_NE(error.find("more than the 1048576 bytes allowed"), std::string::npos) << error;
+  std::filesystem::remove_all(dir);
+}
+
+// Integers are range-checked before they are narrowed, and toml11's saturated overflow is refused.
+TEST(ConfigTest, IntegersOutOfRangeAreRefusedNotWrapped) {
+  const std::string wrapped = errorOf(std::string(kMinimal) + "inner_corners = [4294967305, 6]\n");
+  EXPECT_NE(wrapped.find("test.toml:7: target[0].inner_corners"), std::string::npos) << wrapped;
+  EXPECT_NE(wrapped.find("4294967305"), std::string::npos) << wrapped;
+  EXPECT_NE(errorOf(std::string(kMinimal) + "inner_corners = [9, -6]\n").find("inner_corners"),
+            std::string::npos);
+  const std::string saturated =
+      errorOf(std::string(kMinimal) + "[source.sim]\nframes = 9223372036854775808\n");
+  EXPECT_NE(saturated.find("source.sim.frames"), std::string::npos) << saturated;
+  EXPECT_NE(saturated.find("64-bit"), std::string::npos) << saturated;
+  const std::string negative =
+      errorOf(std::string(kMinimal) + "[daemon]\ncamera_id = -9223372036854775809\n");
+  EXPECT_NE(negative.find("daemon.camera_id"), std::string::npos) << negative;
+  const std::string ids = errorOf(std::string(kSource) +
+                                  "[[target]]\nid = 2\nkind = \"apriltag\"\nsize_m = 0.05\n"
+                                  "tag_ids = [0, 9223372036854775808]\n");
+  EXPECT_NE(ids.find("tag_ids"), std::string::npos) << ids;
+}
+
+// LCM refuses a channel name over 63 bytes at publish time; two message types on one channel
+// would be decoded as each other.
+TEST(ConfigTest, ChannelNamesAreCheckedAtConfigTime) {
+  const std::string lcm = std::string(kMinimal) + "[lcm]\n";
+  const std::string longName = errorOf(lcm + "pose_channel = \"" + std::string(64, 'P') + "\"\n");
+  EXPECT_NE(longName.find("test.toml:8: lcm.pose_channel: must be at most 63 bytes"),
+            std::string::npos)
+      << longName;
+  std::string error;
+  const auto dut_ =
+      parseConfig(lcm + "truth_channel = \"" + std::string(63, 'T') + "\"\n", "test.toml", &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->lcm.truthChannel.size(), 63u);
+  const std::string same = errorOf(lcm + "status_channel = \"EDGETRACK_POSE\"\n");
+  EXPECT_NE(same.find("lcm.status_channel: must differ from pose_channel"), std::string::npos)
+      << same;
+  const std::string truth =
+      errorOf(lcm + "pose_channel = \"A\"\nstatus_channel = \"B\"\ntruth_channel = \"B\"\n");
+  EXPECT_NE(truth.find("test.toml:10: lcm.truth_channel: must differ from status_channel"),
+            std::string::npos)
+      << truth;
 }
 
 TEST(ConfigTest, TagBundleReadsItsLayoutRelativeToTheConfig) {
