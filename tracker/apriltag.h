@@ -36,7 +36,17 @@ struct AprilTagOptions {
   /// Refine predicted corners locally instead of detecting on the whole frame (allocation-free).
   bool trackingMode = true;
   /// Most milliseconds a frame waits for full detection (worker thread); 0: wait however long.
+  /// Unused with `background`.
   double detectBudgetMs = 0;
+  /// Full detection never holds up a frame: it runs on a copy of the frame beside the frame
+  /// path, and its result, from an earlier frame, is refined on a later one like a tracking
+  /// prediction (never published unrefined). The daemon's mode; off, a frame that acquires
+  /// waits for its own detection (still images, sweeps).
+  bool background = false;
+  /// Most of one core full detection may use (thread CPU time, token bucket: CpuBudget in
+  /// tracker/background_search.h); a detection wanted while the share is spent is skipped and
+  /// counted. 0: no limit. In (0, 1].
+  double maxCpuShare = 0;
 
   /// Empty if usable, else the first bad field.
   std::string validate() const;
@@ -44,11 +54,14 @@ struct AprilTagOptions {
 
 /// What the detector has dropped and seen, totals since create() (for logs and status).
 struct AprilTagCounters {
-  uint64_t detections = 0;       ///< accepted detections of configured ids
-  uint64_t rejectedBorder = 0;   ///< a corner within borderMarginPx of the image border
-  uint64_t rejectedMargin = 0;   ///< decision margin below minDecisionMargin
-  uint64_t rejectedHamming = 0;  ///< more than maxHamming bits corrected
-  uint64_t unconfigured = 0;     ///< detections of ids no target is configured for
+  uint64_t detections = 0;        ///< accepted detections of configured ids
+  uint64_t rejectedBorder = 0;    ///< a corner within borderMarginPx of the image border
+  uint64_t rejectedMargin = 0;    ///< decision margin below minDecisionMargin
+  uint64_t rejectedHamming = 0;   ///< more than maxHamming bits corrected
+  uint64_t unconfigured = 0;      ///< detections of ids no target is configured for
+  uint64_t fullDetections = 0;    ///< full detections run to the end
+  uint64_t skippedForBudget = 0;  ///< frames whose wanted full detection the CPU budget refused
+  int64_t detectionCpuUs = 0;     ///< CPU time of all full detections (thread CPU clock)
 };
 
 /// One libapriltag detector (RAII over apriltag_detector_t and the family) shared by every tag

@@ -13,13 +13,12 @@
 namespace edgetrack {
 namespace {
 
-// How many frames old a late detection may be and still seed a local refinement.
-constexpr uint64_t kMaxStaleFrames = 4;
+// How many frames old a late detection may be and still seed a local refinement: a detection
+// run beside the frame path (background) arrives a few frames late on a loaded machine, and
+// the refinement on the later frame (its code checked) refuses a tag that has moved too far.
+constexpr uint64_t kMaxStaleFrames = 10;
 
-struct DetectorDeleter {
-  void operator()(apriltag_detector_t* td) const { apriltag_detector_destroy(td); }
-};
-using DetectorPtr = std::unique_ptr<apriltag_detector_t, DetectorDeleter>;
+using DetectorPtr = std::unique_ptr<apriltag_detector_t, AprilTagDetectorDeleter>;
 
 struct DetectionsDeleter {
   void operator()(zarray_t* z) const { apriltag_detections_destroy(z); }
@@ -74,6 +73,8 @@ std::string AprilTagOptions::validate() const {
     return fmt::format("ambiguityMinAngleDeg must be >= 0, got {}", ambiguityMinAngleDeg);
   if (!(detectBudgetMs >= 0) || !std::isfinite(detectBudgetMs))
     return fmt::format("detectBudgetMs must be >= 0, got {}", detectBudgetMs);
+  if (!(maxCpuShare >= 0 && maxCpuShare <= 1))
+    return fmt::format("maxCpuShare must be in [0, 1] (0: no limit), got {}", maxCpuShare);
   return {};
 }
 
@@ -123,58 +124,27 @@ void detectTags(apriltag_detector* td, const AprilTagOptions& options, const cv:
   }
 }
 
-// The worker's state. The thread holds a reference, so a detector destroyed while libapriltag
-// is still running (it cannot be interrupted) leaves nothing dangling.
-struct AprilTagDetector::Impl::Worker {
-  enum State { kIdle, kQueued, kRunning, kDone };
-  AprilTagOptions options;
-  std::shared_ptr<const TagFamilyHandle> family;
-  DetectorPtr td;
-  std::mutex mutex;
-  std::condition_variable wake;
-  State state = kIdle;
-  bool quit = false;
-  // Touched by the worker only while kQueued/kRunning, by the frame thread only otherwise.
-  cv::Mat image;
-  uint64_t seq = 0;
-  TagDetectionSet result;
-  TagRejections rejected;
-
-  static void run(std::shared_ptr<Worker> self) {
-    std::unique_lock lock(self->mutex);
-    for (;;) {
-      self->wake.wait(lock, [&] { return self->quit || self->state == kQueued; });
-      if (self->quit) return;
-      self->state = kRunning;
-      lock.unlock();
-      self->rejected = {};
-      detectTags(self->td.get(), self->options, self->image, self->result, self->rejected);
-      self->result.frameSeq = self->seq;
-      lock.lock();
-      self->state = kDone;
-      self->wake.notify_all();
-    }
-  }
-};
-
-AprilTagDetector::Impl::~Impl() {
-  if (!worker) return;
-  bool running;
-  {
-    std::unique_lock lock(worker->mutex);
-    worker->quit = true;
-    worker->wake.notify_all();
-    worker->wake.wait_for(lock, std::chrono::seconds(2),
-                          [&] { return worker->state != Worker::kRunning; });
-    running = worker->state == Worker::kRunning;
-  }
-  // A detection stuck on a pathological frame must not hold up shutdown: let it end alone.
-  if (running) {
-    thread.detach();
-  } else if (thread.joinable()) {
-    thread.join();
-  }
+void AprilTagDetectorDeleter::operator()(apriltag_detector* td) const {
+  apriltag_detector_destroy(td);
 }
+
+void TagDetectionJob::run(const cv::Mat& image) {
+  rejected = {};
+  detectTags(td.get(), options, image, result, rejected);
+}
+
+namespace {
+
+int64_t steadyNowUs() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+AprilTagDetector::Impl::Impl() : nowUs(&steadyNowUs) {}
+AprilTagDetector::Impl::~Impl() = default;
 
 std::string AprilTagDetector::Impl::init(const AprilTagOptions& o) {
   options = o;
@@ -199,11 +169,14 @@ std::string AprilTagDetector::Impl::init(const AprilTagOptions& o) {
   reported.assign(ids, 0);
   newUnconfigured.reserve(ids);
   family = fam;
-  worker = std::make_shared<Worker>();
-  worker->options = o;
-  worker->family = fam;
-  worker->td = std::move(td);
-  thread = std::thread(&Worker::run, worker);
+  budget = CpuBudget(o.maxCpuShare);
+  // Below the frame path only where no frame waits for it: a frame waiting on a starved worker
+  // would be held up the longer.
+  search = std::make_unique<BackgroundSearch<TagDetectionJob>>(o.background);
+  // The job is the worker's only once queued: set up before the first start().
+  search->job().options = o;
+  search->job().family = fam;
+  search->job().td = std::move(td);
   return {};
 }
 
@@ -216,30 +189,44 @@ void AprilTagDetector::Impl::beginFrame(uint64_t seq) {
   if (seq == frameSeq) return;
   frameSeq = seq;
   queuedThisFrame = false;
+  skippedThisFrame = false;
   haveDeadline = false;
+  collect();
 }
 
-void AprilTagDetector::Impl::consume(const TagDetectionSet& set, const TagRejections& rejected) {
-  current = set;
-  haveCurrent = true;
-  std::lock_guard lock(mutex);
-  counters.rejectedBorder += static_cast<uint64_t>(rejected.border);
-  counters.rejectedMargin += static_cast<uint64_t>(rejected.margin);
-  counters.rejectedHamming += static_cast<uint64_t>(rejected.hamming);
-  for (int i = 0; i < set.count; ++i) {
-    const int id = set.tags[static_cast<std::size_t>(i)].id;
-    if (id < 0 || static_cast<std::size_t>(id) >= registered.size()) continue;
-    const auto u = static_cast<std::size_t>(id);
-    if (registered[u] != 0) {
-      ++counters.detections;
-      continue;
-    }
-    ++counters.unconfigured;
-    if (reported[u] == 0) {
-      reported[u] = 1;
-      newUnconfigured.push_back(id);  // capacity is the id count: no allocation
-    }
-  }
+void AprilTagDetector::Impl::collect() {
+  search->collect(
+      [&](const TagDetectionJob& job, const BackgroundSearch<TagDetectionJob>::Outcome& outcome) {
+        current = job.result;
+        current.frameSeq = outcome.frameSeq;
+        haveCurrent = true;
+        // libapriltag's own pool threads (threads > 1) are not on the worker's clock: counted as
+        // busy for the whole run, an upper bound.
+        const int64_t cpuUs =
+            outcome.cpuUs + static_cast<int64_t>(options.threads - 1) * outcome.wallUs;
+        budget.charge(nowUs(), cpuUs);
+        const TagRejections& rejected = job.rejected;
+        std::lock_guard lock(mutex);
+        ++counters.fullDetections;
+        counters.detectionCpuUs += cpuUs;
+        counters.rejectedBorder += static_cast<uint64_t>(rejected.border);
+        counters.rejectedMargin += static_cast<uint64_t>(rejected.margin);
+        counters.rejectedHamming += static_cast<uint64_t>(rejected.hamming);
+        for (int i = 0; i < current.count; ++i) {
+          const int id = current.tags[static_cast<std::size_t>(i)].id;
+          if (id < 0 || static_cast<std::size_t>(id) >= registered.size()) continue;
+          const auto u = static_cast<std::size_t>(id);
+          if (registered[u] != 0) {
+            ++counters.detections;
+            continue;
+          }
+          ++counters.unconfigured;
+          if (reported[u] == 0) {
+            reported[u] = 1;
+            newUnconfigured.push_back(id);  // capacity is the id count: no allocation
+          }
+        }
+      });
 }
 
 DetectionResult AprilTagDetector::Impl::request(const cv::Mat& gray,
@@ -247,36 +234,40 @@ DetectionResult AprilTagDetector::Impl::request(const cv::Mat& gray,
                                                 bool wait, bool start) {
   // One frame, one deadline: a second target asking later does not extend the frame's wait.
   // Callers that do not wait do not shorten it either.
+  wait = wait && !options.background;
   if (wait && (!haveDeadline || deadline < frameDeadline)) {
     frameDeadline = deadline;
     haveDeadline = true;
   }
   const bool bounded = options.detectBudgetMs > 0;
-  Worker& w = *worker;
-  std::unique_lock lock(w.mutex);
+  collect();
   for (;;) {
-    if (w.state == Worker::kDone) {
-      consume(w.result, w.rejected);
-      w.state = Worker::kIdle;
-    }
     if (haveCurrent && current.frameSeq == frameSeq) break;  // this frame's: fresh
-    if (w.state == Worker::kIdle) {
+    if (search->idle()) {
       if (queuedThisFrame || !start) break;  // never detect a frame twice
-      gray.copyTo(w.image);  // allocates on the first frame only: same size every time
-      w.seq = frameSeq;
-      w.state = Worker::kQueued;
+      if (!budget.allows(nowUs())) {
+        if (!skippedThisFrame) {
+          skippedThisFrame = true;
+          std::lock_guard lock(mutex);
+          ++counters.skippedForBudget;
+        }
+        break;
+      }
+      search->start(gray, frameSeq);
       queuedThisFrame = true;
-      w.wake.notify_all();
     }
     if (!wait) break;
-    const auto done = [&] { return w.state == Worker::kDone; };
+    bool ended = true;
     if (bounded) {
-      if (!w.wake.wait_until(lock, frameDeadline, done)) break;
+      ended = search->waitUntil(frameDeadline);
     } else {
-      w.wake.wait(lock, done);
+      search->wait();
     }
+    collect();
+    if (!ended) break;
   }
   DetectionResult r;
+  r.queued = queuedThisFrame;
   if (haveCurrent && current.frameSeq == frameSeq) {
     r.fresh = &current;
   } else {

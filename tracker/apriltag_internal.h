@@ -18,6 +18,7 @@
 #include "common/pose.h"
 #include "tracker/apriltag.h"
 #include "tracker/apriltag_family.h"
+#include "tracker/background_search.h"
 #include "tracker/target_tracker.h"
 
 struct apriltag_detector;
@@ -54,10 +55,11 @@ struct TagDetectionSet {
 struct DetectionResult {
   /// This frame's detections, or nullptr while they are still being computed (pending).
   const TagDetectionSet* fresh = nullptr;
-  /// The latest older frame's detections that are not older than a few frames, or nullptr: to
-  /// be refined locally like a tracking prediction.
+  /// The latest older frame's detections, at most 10 frames old, or nullptr: to be refined
+  /// on this frame like a tracking prediction, never used as they are.
   const TagDetectionSet* stale = nullptr;
-  bool pending = false;  ///< the worker overran the deadline on this frame
+  bool pending = false;  ///< no detection of this frame is ready (running, refused or none)
+  bool queued = false;   ///< a detection of this frame has been started (by any caller)
 };
 
 /// What a full detection dropped, for the counters.
@@ -72,11 +74,28 @@ struct TagRejections {
 void detectTags(apriltag_detector* td, const AprilTagOptions& options, const cv::Mat& gray,
                 TagDetectionSet& out, TagRejections& rejected);
 
-struct AprilTagDetector::Impl {
-  struct Worker;
+/// Destroys libapriltag's detector.
+struct AprilTagDetectorDeleter {
+  void operator()(apriltag_detector* td) const;
+};
 
+/// The full detection as a BackgroundSearch job: libapriltag and the filters, run by the worker
+/// on its copy of a frame; the frame loop reads the result once collected.
+struct TagDetectionJob {
   AprilTagOptions options;
-  std::shared_ptr<const TagFamilyHandle> family;  // shared with the worker
+  // Held here too: a job still running when the detector is destroyed keeps its family (which
+  // `td` points into) alive. Declared first, so it outlives `td`.
+  std::shared_ptr<const TagFamilyHandle> family;
+  std::unique_ptr<apriltag_detector, AprilTagDetectorDeleter> td;
+  TagDetectionSet result;
+  TagRejections rejected;
+
+  void run(const cv::Mat& image);
+};
+
+struct AprilTagDetector::Impl {
+  AprilTagOptions options;
+  std::shared_ptr<const TagFamilyHandle> family;
 
   // Which ids some target wants (registered at target creation) and which unconfigured ids
   // have been reported already. Sized once to the family's id count.
@@ -89,32 +108,39 @@ struct AprilTagDetector::Impl {
   // Per-frame state, frame-loop thread only.
   uint64_t frameSeq = 1;
   bool queuedThisFrame = false;
+  bool skippedThisFrame = false;
   bool haveDeadline = false;
   std::chrono::steady_clock::time_point frameDeadline{};
   bool haveCurrent = false;
   TagDetectionSet current;  // the latest detections handed to the trackers
-  std::shared_ptr<Worker> worker;
-  std::thread thread;
+  CpuBudget budget;
+  /// The budget's clock (monotonic microseconds); tests replace it.
+  int64_t (*nowUs)() = nullptr;
+  std::unique_ptr<BackgroundSearch<TagDetectionJob>> search;
 
+  Impl();
   ~Impl();
   /// Sets up libapriltag and the worker thread. Empty on success, else why not.
   std::string init(const AprilTagOptions& o);
   /// A target wants `id`: its detections are not "unconfigured".
   void registerId(int id);
   /// A new frame: `seq` from the Tracker's per-frame hook; the same seq twice is one frame.
+  /// Collects a detection the worker has finished since, so every target of the frame sees it.
   void beginFrame(uint64_t seq);
   /// A new frame for a target driven without a Tracker (no per-frame hook).
   void beginStandaloneFrame() { beginFrame(frameSeq + 1); }
   /// This frame's full detection, run at most once per frame whatever the number of callers,
-  /// on the worker thread. `deadline` bounds the wait when detectBudgetMs > 0 (the earliest
-  /// deadline of the frame's callers wins); `wait` false: start it and return at once (tracking
-  /// bundles look for newly visible faces this way). Allocation-free after the first frame.
-  /// `start` false: only collect what the worker has finished, start nothing (polling).
+  /// on the worker thread, on a copy of `gray`. `deadline` bounds the wait when detectBudgetMs
+  /// > 0 (the earliest deadline of the frame's callers wins); `wait` false, or options.background:
+  /// start it and return at once (the result is collected in a later frame). `start` false:
+  /// only collect what the worker has finished, start nothing (polling). A start the CPU
+  /// budget refuses is skipped and counted (once per frame). Allocation-free after the first
+  /// frame.
   DetectionResult request(const cv::Mat& gray, std::chrono::steady_clock::time_point deadline,
                           bool wait, bool start = true);
 
  private:
-  void consume(const TagDetectionSet& set, const TagRejections& rejected);
+  void collect();
 };
 
 /// What a single tag and a tagged object share as targets: the shared detector and its per-frame

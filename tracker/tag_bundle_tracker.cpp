@@ -127,16 +127,15 @@ bool TagBundleTracker::track(const cv::Mat& gray, const CameraModel& camera,
     if (!refineAndUse(gray, camera, static_cast<int>(t), seed) && facing > 0.5) missed = true;
   }
   // Faces turning into view are found by the shared full detection, run on its worker while
-  // tracking carries on: a frame never waits for it here.
-  // Faces turning into view are found by the shared full detection, run on its worker while
   // tracking carries on: a frame never waits for it here. It is started when a face that should
-  // be visible was not tracked, and every kDiscoveryPeriodFrames anyway; its result is
-  // collected in whichever later frame it is ready (polling costs a lock).
+  // be visible was not tracked, and every kDiscoveryPeriodFrames anyway (asked again each frame
+  // until the worker is free and the CPU budget allows); its result is collected in whichever
+  // later frame it is ready (polling costs a lock) and refined on that frame.
   ++framesSinceDiscovery_;
   const bool start = (missed && framesSinceDiscovery_ >= kMissedDiscoveryFrames) ||
                      framesSinceDiscovery_ >= kDiscoveryPeriodFrames;
-  if (start) framesSinceDiscovery_ = 0;
   const DetectionResult r = impl_.request(gray, std::chrono::steady_clock::now(), false, start);
+  if (r.queued) framesSinceDiscovery_ = 0;
   const TagDetectionSet* set = r.fresh != nullptr ? r.fresh : r.stale;
   if (set != nullptr && set->frameSeq != lastDiscoverySeq_) {
     lastDiscoverySeq_ = set->frameSeq;

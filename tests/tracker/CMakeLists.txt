@@ -40,3 +40,5 @@ target_link_libraries(tracker_apriltag_allocation_test PRIVATE edgetrack_tag_ima
                       edgetrack_alloc_counter GTest::gtest GTest::gtest_main)
 gtest_discover_tests(tracker_apriltag_allocation_test PROPERTIES LABELS "tracker"
                      DISCOVERY_TIMEOUT 60)
+edgetrack_add_test(tracker_background_search_test SOURCES background_search_test.cpp
+                   LIBS edgetrack_tracker LABEL tracker)

@@ -403,6 +403,148 @@ TEST_F(AprilTagTest, OverrunningDetectionIsPendingAndSeedsALaterFrame) {
   EXPECT_GE(pendingSeen, 1);
 }
 
+// Background detection (the daemon's mode). The worker is held where a test must show what a
+// frame does while a detection is outstanding: a frame that waited for it would never return.
+FrameView grayView(const cv::Mat& image) {
+  FrameView view;
+  view.data = image.data;
+  view.width = image.cols;
+  view.height = image.rows;
+  view.strideBytes = static_cast<int>(image.step[0]);
+  view.sizeBytes = image.total();
+  view.format = PixelFormat::kGray8;
+  return view;
+}
+
+// A tracked tag is published on every frame while the detection another target asked for (tag
+// 11, not in view, acquiring) is queued and cannot run; its result is collected later.
+TEST(AprilTagBackgroundTest, TrackedFramesDoNotWaitForAnOutstandingDetection) {
+  const CameraModel camera = hdCamera();
+  AprilTagOptions o;
+  o.background = true;
+  std::string error;
+  auto detector = AprilTagDetector::create(o, &error);
+  ASSERT_NE(detector, nullptr) << error;
+  std::vector<std::unique_ptr<TargetTracker>> targets;
+  targets.push_back(makeAprilTagTracker(1, detector, 7, 0.05, &error));
+  targets.push_back(makeAprilTagTracker(2, detector, 11, 0.05, &error));
+  auto dut = Tracker::create(camera, std::move(targets), &error);
+  ASSERT_NE(dut, nullptr) << error;
+  auto& search = *detector->impl().search;
+  const Pose pose = tagPoseFacing(0.6, {0.1, -0.1, 0.2});
+  const cv::Mat image = renderTags({tagAt(7, pose)}, camera);
+  TrackResult result;
+  // Acquisition: frame 1 queues the detection and gets no pose; once it has run, frame 2
+  // refines its corners and finds the tag.
+  ASSERT_EQ(dut->process(grayView(image), result), 0);
+  EXPECT_FALSE(result.targets[0].found);
+  EXPECT_NE(result.targets[0].flags & obsflags::kSearchPending, 0u);
+  search.wait();
+  ASSERT_EQ(dut->process(grayView(image), result), 0);
+  ASSERT_TRUE(result.targets[0].found);
+  search.wait();  // frame 2 queued one too (tag 11 is still wanted)
+
+  search.hold(true);
+  ASSERT_EQ(dut->process(grayView(image), result), 0);  // collects it, queues its own
+  const uint64_t run = detector->counters().fullDetections;
+  EXPECT_EQ(run, 2u);
+  for (int f = 0; f < 5; ++f) {
+    ASSERT_EQ(dut->process(grayView(image), result), 0);
+    EXPECT_TRUE(result.targets[0].found) << f;
+    EXPECT_NE(result.targets[0].flags & obsflags::kTracked, 0u) << f;
+    EXPECT_LT(positionErrorM(result.targets[0].pose, pose), 0.001);
+    EXPECT_FALSE(result.targets[1].found);
+    EXPECT_TRUE(search.busy()) << "tag 11's detection is queued, held";
+  }
+  EXPECT_EQ(detector->counters().fullDetections, run);
+  search.hold(false);
+  search.wait();
+  ASSERT_EQ(dut->process(grayView(image), result), 0);
+  EXPECT_TRUE(result.targets[0].found);
+  EXPECT_EQ(detector->counters().fullDetections, run + 1);  // collected by the next frame
+}
+
+// A detection of frame k used in frame k + m is a prediction: the tag has moved since, and the
+// pose published is where frame k + m shows it, not where frame k did.
+TEST(AprilTagBackgroundTest, ALateDetectionIsRefinedOnTheFrameThatUsesIt) {
+  const CameraModel camera = hdCamera();
+  AprilTagOptions o;
+  o.background = true;
+  o.trackingMode = false;  // every frame acquires: the late detection is the only source
+  std::string error;
+  auto detector = AprilTagDetector::create(o, &error);
+  ASSERT_NE(detector, nullptr) << error;
+  auto dut = makeAprilTagTracker(3, detector, 7, 0.05, &error);
+  ASSERT_NE(dut, nullptr) << error;
+  auto& search = *detector->impl().search;
+  const Pose early = tagPoseFacing(0.5, {0.1, 0.2, 0.3});
+  Pose late = early;
+  late.positionM += Eigen::Vector3d(0.002, -0.0015, 0.003);  // ~5 px across the image
+  const cv::Mat earlyImage = renderTags({tagAt(7, early)}, camera);
+  const cv::Mat lateImage = renderTags({tagAt(7, late)}, camera);
+  TargetObservation obs;
+  search.hold(true);
+  dut->process(earlyImage, camera, obs);  // frame 1: its detection queued
+  EXPECT_FALSE(obs.found);
+  dut->process(earlyImage, camera, obs);  // frame 2: still outstanding
+  EXPECT_FALSE(obs.found);
+  EXPECT_NE(obs.flags & obsflags::kSearchPending, 0u);
+  search.hold(false);
+  search.wait();
+  search.hold(true);  // frame 3 queues its own detection: it must not be the one used
+  dut->process(lateImage, camera, obs);
+  ASSERT_TRUE(obs.found);
+  EXPECT_EQ(detector->counters().fullDetections, 1u);
+  EXPECT_LT(positionErrorM(obs.pose, late), 0.001);
+  EXPECT_GT(positionErrorM(obs.pose, early), 0.003);
+  search.hold(false);
+}
+
+int64_t gFakeNowUs = 0;
+int64_t fakeNowUs() { return gFakeNowUs; }
+
+// The CPU budget, on a clock that stands still: after one detection the share is spent, every
+// frame that wants one is refused and counted (once per frame, whatever the number of targets),
+// and detection resumes when the clock has earned the cost back.
+TEST(AprilTagBackgroundTest, SpentBudgetSkipsDetectionsAndCountsThem) {
+  const CameraModel camera = hdCamera();
+  AprilTagOptions o;
+  o.background = true;
+  // A bucket of 25 us of CPU: any detection of a 1080p frame costs more.
+  o.maxCpuShare = 1e-4;
+  std::string error;
+  auto detector = AprilTagDetector::create(o, &error);
+  ASSERT_NE(detector, nullptr) << error;
+  detector->impl().nowUs = &fakeNowUs;
+  gFakeNowUs = 1000000;
+  std::vector<std::unique_ptr<TargetTracker>> targets;
+  targets.push_back(makeAprilTagTracker(1, detector, 7, 0.05, &error));
+  targets.push_back(makeAprilTagTracker(2, detector, 11, 0.05, &error));
+  auto dut = Tracker::create(camera, std::move(targets), &error);
+  ASSERT_NE(dut, nullptr) << error;
+  auto& search = *detector->impl().search;
+  const cv::Mat blank(camera.height, camera.width, CV_8UC1, cv::Scalar(128));
+  TrackResult result;
+  ASSERT_EQ(dut->process(grayView(blank), result), 0);
+  search.wait();
+  for (int f = 0; f < 4; ++f) {
+    ASSERT_EQ(dut->process(grayView(blank), result), 0);
+    EXPECT_FALSE(search.busy()) << "refused: nothing queued";
+  }
+  AprilTagCounters c = detector->counters();
+  EXPECT_EQ(c.fullDetections, 1u);
+  EXPECT_EQ(c.skippedForBudget, 4u);
+  EXPECT_GT(c.detectionCpuUs, 25);
+  // Earned back: share x time >= the cost (and a full bucket).
+  gFakeNowUs += c.detectionCpuUs * 10000 + 10000000;
+  ASSERT_EQ(dut->process(grayView(blank), result), 0);
+  search.wait();
+  ASSERT_EQ(dut->process(grayView(blank), result), 0);
+  c = detector->counters();
+  EXPECT_EQ(c.fullDetections, 2u);
+  EXPECT_EQ(c.skippedForBudget, 5u);  // the frame after: spent again
+}
+
 // The accuracy targets, reduced: a 50 mm tag36h11 at 1 m and at 2 m (23 px across),
 // sensor noise sigma 2, 12 poses tilted up to ~35 degrees, each seen in 3 frames of slow motion
 // (the first by full detection, the others tracked). Found in every frame (at 2 m with
