@@ -230,6 +230,7 @@ void readAprilTagTable(TableReader& r, AprilTagConfig& a) {
   r.getDouble("border_margin_px", a.borderMarginPx, 0.0, 1000.0);
   r.getBool("tracking", a.tracking);
   r.getDouble("detect_budget_ms", a.detectBudgetMs, 0.0, 10000.0);
+  r.getDouble("max_cpu_share", a.maxCpuShare, 0.0, 1.0);
   r.finish();
 }
 
@@ -441,9 +442,10 @@ std::string formatConfig(const DaemonConfig& c) {
   out += fmt::format(
       "[apriltag]\ndecimate = {}\nblur_sigma = {}\nthreads = {}\nrefine_edges = {}\n"
       "sharpening = {}\nmin_white_black_diff = {}\nmin_decision_margin = {}\nmax_hamming = {}\n"
-      "border_margin_px = {}\ntracking = {}\ndetect_budget_ms = {}\n\n",
+      "border_margin_px = {}\ntracking = {}\ndetect_budget_ms = {}\nmax_cpu_share = {}\n\n",
       a.decimate, a.blurSigma, a.threads, a.refineEdges, a.sharpening, a.minWhiteBlackDiff,
-      a.minDecisionMargin, a.maxHamming, a.borderMarginPx, a.tracking, a.detectBudgetMs);
+      a.minDecisionMargin, a.maxHamming, a.borderMarginPx, a.tracking, a.detectBudgetMs,
+      a.maxCpuShare);
   out += fmt::format(
       "[lcm]\nurl = \"{}\"\npose_channel = \"{}\"\nstatus_channel = \"{}\"\ntruth_channel = "
       "\"{}\"\n",

@@ -108,7 +108,10 @@ struct AprilTagConfig {
   int maxHamming = 1;             ///< bit errors corrected at most
   double borderMarginPx = 3.0;    ///< tags with a corner this close to the image border dropped
   bool tracking = true;           ///< refine predicted corners instead of detecting every frame
-  double detectBudgetMs = 40;     ///< most milliseconds a frame waits for full detection
+  /// Most milliseconds a frame waits for full detection; 0: never (it runs beside the frame
+  /// path and its result is refined on a later frame).
+  double detectBudgetMs = 0;
+  double maxCpuShare = 0.25;  ///< most of one core full detection uses (0: no limit)
 };
 
 struct LcmConfig {

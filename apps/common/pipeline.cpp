@@ -169,6 +169,24 @@ void Pipeline::publishStatusIfDue(int64_t nowUtime, bool force) {
     status_.camera_last_errno = supervisor_->lastErrno();
     status_.camera_retry_in_us = supervisor_->retryInUs(nowUtime);
   }
+  if (tagDetectors_ != nullptr) {
+    int64_t cpuUs = 0;
+    int64_t run = 0;
+    int64_t skipped = 0;
+    for (const auto& d : *tagDetectors_) {
+      const AprilTagCounters t = d->counters();
+      cpuUs += t.detectionCpuUs;
+      run += static_cast<int64_t>(t.fullDetections);
+      skipped += static_cast<int64_t>(t.skippedForBudget);
+    }
+    status_.detection_cpu_share =
+        interval > 0 ? static_cast<double>(cpuUs - detectionCpuUsAtIntervalStart_) /
+                           static_cast<double>(interval)
+                     : 0.0;
+    status_.detections_run = run;
+    status_.detections_skipped = skipped;
+    detectionCpuUsAtIntervalStart_ = cpuUs;
+  }
   publisher_.publishStatus(status_);
   latency_.reset();
   intervalFrames_ = 0;

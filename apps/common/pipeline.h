@@ -3,9 +3,12 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <vector>
 
 #include "apps/common/source_supervisor.h"
 #include "capture/frame_source.h"
+#include "tracker/apriltag.h"
 #include "tracker/observation.h"
 #include "tracker/tracker.h"
 #include "transport/latency_stats.h"
@@ -42,6 +45,12 @@ class Pipeline {
   /// Publishes the status message when a period has passed since the last one (or `force`).
   void publishStatusIfDue(int64_t nowUtime, bool force = false);
 
+  /// The AprilTag detectors inside the tracker, whose detection cost and budget refusals the
+  /// status reports (borrowed; must outlive the pipeline). nullptr: none.
+  void setTagDetectors(const std::vector<std::shared_ptr<AprilTagDetector>>* detectors) {
+    tagDetectors_ = detectors;
+  }
+
   /// The state reported on the status channel (lcmt_status::STATE_*).
   void setState(int8_t state);
   int8_t state() const { return state_; }
@@ -69,6 +78,8 @@ class Pipeline {
   int64_t stateSinceUtime_ = 0;  ///< when state_ last changed (time_in_state_us)
   /// The source itself when it is a supervised camera: its loss/reopen counters go in the status.
   const SupervisedSource* supervisor_ = nullptr;
+  const std::vector<std::shared_ptr<AprilTagDetector>>* tagDetectors_ = nullptr;
+  int64_t detectionCpuUsAtIntervalStart_ = 0;
   uint64_t framesProcessed_ = 0;
   uint64_t posesPublished_ = 0;
   uint64_t framesDroppedBySequence_ = 0;

@@ -119,7 +119,9 @@ std::unique_ptr<FrameSource> makeCameraSource(const DaemonConfig& config, std::s
   return std::make_unique<SupervisedSource>(std::move(source), [raw] { return raw->lastError(); });
 }
 
-// `stillImages`: each frame an unrelated picture, so no tracking and no time budget.
+// `stillImages`: each frame an unrelated picture, so no tracking, no time or CPU budget, and
+// each picture waits for its own detection. Otherwise detection runs beside the frame path
+// unless the configuration gives frames a time to wait for it.
 AprilTagOptions tagOptionsOf(const DaemonConfig& config, TagFamily family, bool stillImages) {
   const AprilTagConfig& a = config.apriltag;
   AprilTagOptions o;
@@ -136,6 +138,8 @@ AprilTagOptions tagOptionsOf(const DaemonConfig& config, TagFamily family, bool 
   o.maxReprojectionErrorPx = config.maxReprojectionPx;
   o.trackingMode = a.tracking && !stillImages;
   o.detectBudgetMs = stillImages ? 0.0 : a.detectBudgetMs;
+  o.background = !stillImages && a.detectBudgetMs == 0;
+  o.maxCpuShare = stillImages ? 0.0 : a.maxCpuShare;
   return o;
 }
 

@@ -164,7 +164,10 @@ class Monitor {
                  {"camera_reopens", s.camera_reopens},
                  {"camera_open_failures", s.camera_open_failures},
                  {"camera_last_error", errnoName(s.camera_last_errno)},
-                 {"camera_retry_in_us", s.camera_retry_in_us}});
+                 {"camera_retry_in_us", s.camera_retry_in_us},
+                 {"detection_cpu_share", s.detection_cpu_share},
+                 {"detections_run", s.detections_run},
+                 {"detections_skipped", s.detections_skipped}});
     } else {
       std::string found;
       for (int i = 0; i < std::min<int>(s.num_targets, lcmt_status::MAX_TARGETS); ++i) {
@@ -176,6 +179,12 @@ class Monitor {
           stateName(s.state), static_cast<long long>(s.frames_received),
           static_cast<long long>(s.frames_dropped), s.frame_rate_hz, s.pose_rate_hz,
           s.latency_p50_us / 1e3, s.latency_p99_us / 1e3, s.latency_max_us / 1e3, found.c_str());
+      // Full tag detection's cost, where there is any: what the CPU budget bounds.
+      if (s.detections_run > 0 || s.detections_skipped > 0) {
+        std::printf("detect  %.1f %% of a core, %lld detections, %lld skipped for budget\n",
+                    100.0 * s.detection_cpu_share, static_cast<long long>(s.detections_run),
+                    static_cast<long long>(s.detections_skipped));
+      }
       // A camera that has had trouble says so on a line of its own, with what the operator needs:
       // how often, the cause, and when the next try is.
       if (s.camera_losses > 0 || s.camera_open_failures > 0 ||

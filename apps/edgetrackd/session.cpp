@@ -35,6 +35,7 @@ std::unique_ptr<Session> Session::start(const DaemonConfig& config,
   options.maxReprojectionPx = config.maxReprojectionPx;
   s->pipeline_ =
       std::make_unique<Pipeline>(*s->parts_->source, *s->parts_->tracker, *s->publisher_, options);
+  s->pipeline_->setTagDetectors(&s->parts_->tagDetectors);
 
   FrameSource& source = *s->parts_->source;
   if (const int rc = source.start(); rc < 0) {

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "capture/memory_source.h"
+#include "common/clock.h"
+#include "tracker/apriltag_internal.h"
 #include "transport/recording_bus.h"
 
 namespace edgetrack {
@@ -238,6 +240,56 @@ TEST_F(PipelineTest, FailedPublishIsNotCounted) {
   bus_.setFailure(-ENOBUFS);
   ASSERT_EQ(dut_->step(0), 0);
   EXPECT_EQ(dut_->posesPublished(), 0u);
+}
+
+int64_t frozenNowUs() { return 5000000; }
+
+// The status says what full tag detection costs and how often the CPU budget refused it, from the
+// detectors the pipeline is given: one detection on a blank frame spends a budget of a millionth
+// of a core on a clock that stands still, and the frames after it are refused.
+TEST(PipelineDetectionStatusTest, StatusReportsDetectionCostAndSkips) {
+  MemorySource::Config sc;
+  for (int i = 0; i < 4; ++i) {
+    MemorySource::Image im;
+    im.width = kWidth;
+    im.height = kHeight;
+    im.strideBytes = kWidth;
+    im.pixels.assign(static_cast<std::size_t>(kWidth) * kHeight, 128);
+    sc.images.push_back(std::move(im));
+  }
+  std::string error;
+  auto source = MemorySource::create(std::move(sc), &error);
+  ASSERT_NE(source, nullptr) << error;
+  ASSERT_EQ(source->start(), 0);
+  AprilTagOptions o;
+  o.background = true;
+  o.maxCpuShare = 1e-6;  // a bucket of a quarter of a microsecond
+  std::vector<std::shared_ptr<AprilTagDetector>> detectors{AprilTagDetector::create(o, &error)};
+  ASSERT_NE(detectors[0], nullptr) << error;
+  detectors[0]->impl().nowUs = &frozenNowUs;
+  std::vector<std::unique_ptr<TargetTracker>> targets;
+  targets.push_back(makeAprilTagTracker(7, detectors[0], 7, 0.05, &error));
+  auto tracker = Tracker::create(CameraModel::fromVerticalFov(kWidth, kHeight, 60),
+                                 std::move(targets), &error);
+  ASSERT_NE(tracker, nullptr) << error;
+  RecordingBus bus;
+  Publisher publisher(bus, PublisherChannels{}, 3);
+  PipelineOptions options;
+  options.cameraId = 3;
+  Pipeline dut(*source, *tracker, publisher, options);
+  dut.setTagDetectors(&detectors);
+  ASSERT_EQ(dut.step(0), 0);  // queues the detection
+  detectors[0]->impl().search->wait();
+  for (int f = 0; f < 3; ++f) ASSERT_EQ(dut.step(0), 0);  // collects it, then refused
+  dut.publishStatusIfDue(monotonicUtime(), true);
+  lcmt_status s{};
+  for (const auto& m : bus.messages()) {
+    if (m.channel == "EDGETRACK_STATUS")
+      s.decode(m.data.data(), 0, static_cast<int>(m.data.size()));
+  }
+  EXPECT_EQ(s.detections_run, 1);
+  EXPECT_EQ(s.detections_skipped, 3);
+  EXPECT_GT(s.detection_cpu_share, 0.0);
 }
 
 }  // namespace

@@ -78,6 +78,9 @@ inline lcmt_status sampleStatus() {
   m.camera_open_failures = 5;
   m.camera_last_errno = 19;  // ENODEV
   m.camera_retry_in_us = 750000;
+  m.detection_cpu_share = 0.125;
+  m.detections_run = 314;
+  m.detections_skipped = 27;
   return m;
 }
 
@@ -148,6 +151,9 @@ inline void expectSame(const lcmt_status& a, const lcmt_status& b) {
   EXPECT_EQ(a.camera_open_failures, b.camera_open_failures);
   EXPECT_EQ(a.camera_last_errno, b.camera_last_errno);
   EXPECT_EQ(a.camera_retry_in_us, b.camera_retry_in_us);
+  EXPECT_EQ(a.detection_cpu_share, b.detection_cpu_share);
+  EXPECT_EQ(a.detections_run, b.detections_run);
+  EXPECT_EQ(a.detections_skipped, b.detections_skipped);
 }
 
 inline void expectSame(const lcmt_truth& a, const lcmt_truth& b) {

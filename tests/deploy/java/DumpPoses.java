@@ -54,6 +54,13 @@ public class DumpPoses {
           System.err.println("status with num_targets " + s.num_targets);
           System.exit(1);
         }
+        // The detection fields end the message: read wrongly, they would not be a share and counts.
+        if (!(s.detection_cpu_share >= 0 && s.detection_cpu_share <= 64) || s.detections_run < 0
+            || s.detections_skipped < 0) {
+          System.err.println("status with detection share " + s.detection_cpu_share + ", run "
+              + s.detections_run + ", skipped " + s.detections_skipped);
+          System.exit(1);
+        }
       } else if (e.channel.equals(args[3])) {
         lcmt_truth t = new lcmt_truth(e.data);
         truths++;
