@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 
 namespace edgetrack {
 
@@ -20,9 +21,14 @@ int64_t threadCpuUs() {
 
 void lowerThreadPriority() {
   // Both calls act on the calling thread only (pid 0, its tid): the frame loop keeps its policy.
+  // Ten nice levels below the thread that made it (its own nice is inherited), so a daemon run at
+  // a raised priority keeps the same order.
+  const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+  errno = 0;
+  const int nice = getpriority(PRIO_PROCESS, tid);
   sched_param param{};
   (void)sched_setscheduler(0, SCHED_BATCH, &param);
-  (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+  if (errno == 0) (void)setpriority(PRIO_PROCESS, tid, std::min(nice + 10, 19));
 }
 
 CpuBudget::CpuBudget(double share) : share_(share > 0 ? std::min(share, 1.0) : 0) {

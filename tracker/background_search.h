@@ -17,7 +17,7 @@ namespace edgetrack {
 /// CPU time of the calling thread (CLOCK_THREAD_CPUTIME_ID), microseconds.
 int64_t threadCpuUs();
 
-/// Lowers the calling thread below the frame path: SCHED_BATCH at nice 10 (a SCHED_FIFO
+/// Lowers the calling thread below the frame path: SCHED_BATCH, 10 nice levels down (a SCHED_FIFO
 /// daemon's threads inherit FIFO, which would let a search preempt frames). Best effort: a
 /// thread may always lower itself, and a refusal changes only the scheduling.
 void lowerThreadPriority();
