@@ -3,6 +3,8 @@
 #include <apriltag/apriltag.h>
 
 #include <benchmark/benchmark.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "tag_image.h"
 #include "tracker/apriltag.h"
@@ -116,10 +118,77 @@ void BM_OursFullDetection(benchmark::State& state) { runTargets(state, false); }
 void BM_OursTracking(benchmark::State& state) { runTargets(state, true); }
 void BM_OursTrackingTagAlone(benchmark::State& state) { runTargets(state, true, false); }
 
+// Scenes for the detector settings: the tag and cube frames above, and three without a tag,
+// each 1080p with sensor noise: a blank wall (flat grey, sigma 2), strong noise (sigma 16) and
+// clutter (random grey boxes and lines, sigma 2).
+enum Scene { kTags, kBlank, kNoise, kClutter };
+
+const cv::Mat& sceneFrame(int scene) {
+  static const std::vector<cv::Mat> images = [] {
+    std::vector<cv::Mat> out;
+    out.push_back(frames().images[kFrames / 2]);
+    cv::RNG rng(7);
+    for (const double sigma : {2.0, 16.0, 2.0}) {
+      cv::Mat m(1080, 1920, CV_8UC1, cv::Scalar(120));
+      if (out.size() == 3) {
+        for (int k = 0; k < 400; ++k) {
+          const cv::Point a(rng.uniform(0, 1920), rng.uniform(0, 1080));
+          const cv::Point b(a.x + rng.uniform(-200, 200), a.y + rng.uniform(-200, 200));
+          const cv::Scalar grey(rng.uniform(20, 235));
+          if (k % 2 == 0) {
+            cv::rectangle(m, a, b, grey, cv::FILLED);
+          } else {
+            cv::line(m, a, b, grey, rng.uniform(1, 6));
+          }
+        }
+      }
+      cv::Mat noise(m.size(), CV_32F);
+      rng.fill(noise, cv::RNG::NORMAL, 0, sigma);
+      cv::Mat f;
+      m.convertTo(f, CV_32F);
+      f += noise;
+      f.convertTo(m, CV_8UC1);
+      out.push_back(m);
+    }
+    return out;
+  }();
+  return images[static_cast<std::size_t>(scene)];
+}
+
+// libapriltag as the daemon configures it ([apriltag]: decimate, min_white_black_diff, blur
+// sigma x 10), one scene per run: CPU time per detection, and tags kept (decision margin >= 30).
+void BM_DetectSettings(benchmark::State& state) {
+  const cv::Mat& g = sceneFrame(static_cast<int>(state.range(0)));
+  auto family = TagFamilyHandle::create(TagFamily::kTag36h11);
+  apriltag_detector_t* td = apriltag_detector_create();
+  apriltag_detector_add_family_bits(td, family->get(), 1);
+  td->quad_decimate = static_cast<float>(state.range(1));
+  td->qtp.min_white_black_diff = static_cast<int>(state.range(2));
+  td->quad_sigma = static_cast<float>(state.range(3) / 10.0);
+  td->nthreads = 1;
+  int kept = 0;
+  for (auto _ : state) {
+    image_u8_t im{g.cols, g.rows, static_cast<int32_t>(g.step[0]), g.data};
+    zarray_t* d = apriltag_detector_detect(td, &im);
+    for (int k = 0; k < zarray_size(d); ++k) {
+      apriltag_detection_t* det = nullptr;
+      zarray_get(d, k, &det);
+      kept += det->decision_margin >= 30 ? 1 : 0;
+    }
+    apriltag_detections_destroy(d);
+  }
+  apriltag_detector_destroy(td);
+  state.counters["tags_kept"] = benchmark::Counter(kept / double(state.iterations()));
+}
+
 BENCHMARK(BM_LibapriltagDetect)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OursFullDetection)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OursTracking)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OursTrackingTagAlone)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DetectSettings)
+    ->ArgNames({"scene", "decimate", "min_wb_diff", "blur_x10"})
+    ->ArgsProduct({{kTags, kBlank, kNoise, kClutter}, {2, 3}, {5, 15, 30}, {0, 8}})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace edgetrack

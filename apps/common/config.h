@@ -103,7 +103,7 @@ struct AprilTagConfig {
   int threads = 1;                ///< detector threads
   bool refineEdges = true;        ///< snap quad edges to image gradients (needed with decimate)
   double sharpening = 0.25;       ///< decode_sharpening
-  int minWhiteBlackDiff = 5;      ///< raise on noisy images: fewer, cheaper candidate quads
+  int minWhiteBlackDiff = 15;     ///< 5 costs ~20x more on a noisy wall (docs/BENCHMARKS.md)
   double minDecisionMargin = 30;  ///< weaker decodes are dropped (false detections)
   int maxHamming = 1;             ///< bit errors corrected at most
   double borderMarginPx = 3.0;    ///< tags with a corner this close to the image border dropped

@@ -323,6 +323,7 @@ paper_m = 0.03
 [apriltag]
 decimate = 1.5
 detect_budget_ms = 25
+max_cpu_share = 0.4
 )",
                                 "t.toml", &error);
   ASSERT_TRUE(dut_.has_value()) << error;
@@ -340,6 +341,7 @@ detect_budget_ms = 25
   EXPECT_DOUBLE_EQ(dut_->targets[4].paperM, 0.03);
   EXPECT_DOUBLE_EQ(dut_->apriltag.decimate, 1.5);
   EXPECT_DOUBLE_EQ(dut_->apriltag.detectBudgetMs, 25);
+  EXPECT_DOUBLE_EQ(dut_->apriltag.maxCpuShare, 0.4);
   // The effective configuration lists every expanded target and reads back the same.
   const auto back = parseConfig(formatConfig(*dut_), "b.toml", &error);
   ASSERT_TRUE(back.has_value()) << error << "\n" << formatConfig(*dut_);
@@ -347,6 +349,7 @@ detect_budget_ms = 25
   EXPECT_EQ(back->targets[3].tagId, 5);
   EXPECT_EQ(back->targets[4].family, TagFamily::kTag25h9);
   EXPECT_DOUBLE_EQ(back->apriltag.decimate, 1.5);
+  EXPECT_DOUBLE_EQ(back->apriltag.maxCpuShare, 0.4);
 }
 
 TEST(ConfigTest, BadAprilTagTargetsAreRefused) {
