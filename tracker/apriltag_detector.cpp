@@ -14,9 +14,10 @@ namespace edgetrack {
 namespace {
 
 // How many frames old a late detection may be and still seed a local refinement: a detection
-// run beside the frame path (background) arrives a few frames late on a loaded machine, and
-// the refinement on the later frame (its code checked) refuses a tag that has moved too far.
-constexpr uint64_t kMaxStaleFrames = 10;
+// run beside the frame path (background) arrives frames late, the more so on a fast camera or a
+// loaded machine, and the refinement on the later frame (its code checked) is what refuses a
+// tag that has moved too far, whatever the age.
+constexpr uint64_t kMaxStaleFrames = 30;
 
 using DetectorPtr = std::unique_ptr<apriltag_detector_t, AprilTagDetectorDeleter>;
 

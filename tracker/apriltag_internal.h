@@ -55,7 +55,7 @@ struct TagDetectionSet {
 struct DetectionResult {
   /// This frame's detections, or nullptr while they are still being computed (pending).
   const TagDetectionSet* fresh = nullptr;
-  /// The latest older frame's detections, at most 10 frames old, or nullptr: to be refined
+  /// The latest older frame's detections, at most 30 frames old, or nullptr: to be refined
   /// on this frame like a tracking prediction, never used as they are.
   const TagDetectionSet* stale = nullptr;
   bool pending = false;  ///< no detection of this frame is ready (running, refused or none)
