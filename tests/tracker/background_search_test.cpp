@@ -80,7 +80,7 @@ TEST(CpuBudgetTest, SearchesWithoutPauseUseTheShare) {
   }
 }
 
-// Records what it ran on; `gate` lets the test order the worker's steps.
+// Records which thread it ran on and what it saw of its copy.
 struct ProbeJob {
   std::thread::id ranOn;
   int firstPixel = -1;
