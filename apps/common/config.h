@@ -106,12 +106,15 @@ struct AprilTagConfig {
   int threads = 1;                ///< detector threads
   bool refineEdges = true;        ///< snap quad edges to image gradients (needed with decimate)
   double sharpening = 0.25;       ///< decode_sharpening
-  int minWhiteBlackDiff = 5;      ///< raise on noisy images: fewer, cheaper candidate quads
+  int minWhiteBlackDiff = 15;     ///< 5 costs ~20x more on a noisy wall (docs/BENCHMARKS.md)
   double minDecisionMargin = 30;  ///< weaker decodes are dropped (false detections)
   int maxHamming = 1;             ///< bit errors corrected at most
   double borderMarginPx = 3.0;    ///< tags with a corner this close to the image border dropped
   bool tracking = true;           ///< refine predicted corners instead of detecting every frame
-  double detectBudgetMs = 40;     ///< most milliseconds a frame waits for full detection
+  /// Most milliseconds a frame waits for full detection; 0: never (it runs beside the frame
+  /// path and its result is refined on a later frame).
+  double detectBudgetMs = 0;
+  double maxCpuShare = 0.25;  ///< most of one core full detection uses (0: no limit)
 };
 
 struct LcmConfig {
