@@ -113,10 +113,16 @@ Preset readPreset(const toml::value& root, const std::string& file) {
     if (!ok) top.fail(*v, "target", "must be \"board\", \"tag\", \"cube\" or \"none\"");
   }
   top.getString("board", p.boardText);
+  top.getString("false_board", p.falseBoardText);
+  if (!p.falseBoardText.empty()) {
+    std::string e;
+    if (!BoardSpec::parse(p.falseBoardText, &e))
+      top.fail(*top.find("false_board"), "false_board", e);
+  }
   top.getBool("sequence", p.sequence);
   if (const toml::value* v = top.find("false_families")) {
-    if (!v->is_array() || v->as_array().empty() || v->as_array().size() > 4) {
-      top.fail(*v, "false_families", "must be a list of 1 to 4 tag family names");
+    if (!v->is_array() || v->as_array().size() > 4) {
+      top.fail(*v, "false_families", "must be a list of 0 to 4 tag family names");
     }
     p.falseFamilies.clear();
     for (const toml::value& f : v->as_array()) {
@@ -233,6 +239,7 @@ Preset readPreset(const toml::value& root, const std::string& file) {
     r.getDouble("flip_angle_deg", x.flipAngleDeg, 0.1, 180);
     r.getInt("max_lost", x.maxLost, 0, 1000000000);
     r.getInt("max_false_detections", x.maxFalseDetections, 0, 1000000000);
+    r.getInt("max_false_boards", x.maxFalseBoards, 0, 1000000000);
     r.finish();
   }
   if (const toml::value* v = top.find("realism")) {

@@ -117,6 +117,7 @@ struct Targets {
   double flipAngleDeg = 90;
   int maxLost = -1;             ///< samples without a pose (a sequence's lost frames)
   int maxFalseDetections = -1;  ///< posed detections on kEmpty frames, first of falseFamilies
+  int maxFalseBoards = -1;      ///< boards found on kEmpty frames (Preset::falseBoard)
 };
 
 struct Preset {
@@ -132,6 +133,9 @@ struct Preset {
   /// kNone: the families whose detectors count false detections (every id of each configured);
   /// the first is the one maxFalseDetections bounds, the others are for contrast.
   std::vector<TagFamily> falseFamilies{TagFamily::kTag36h11};
+  /// kNone: also a checkerboard tracker of this board, with the daemon's default options,
+  /// counting the boards it would publish ("" or empty false_families: only the other).
+  std::string falseBoardText;
   AprilTagOptions apriltag;  ///< [apriltag]: the detector's knobs for tag and cube presets
   /// false: every sample is a fresh sighting (the tracker is reset before it). true: each block
   /// (and each screen position of it) is one continuous sequence through one tracker instance,

@@ -123,6 +123,7 @@ std::vector<PointSummary> summarise(const std::vector<Sample>& samples,
         p.falsePosed[k] += static_cast<int>(r.falsePosed[k]);
         p.falseRaw[k] += static_cast<int>(r.falseRaw[k]);
       }
+      p.falseBoards += static_cast<int>(r.falseBoards);
       if (r.status == SampleStatus::kFound) ++p.found;
       continue;
     }
@@ -361,6 +362,18 @@ std::vector<TargetCheck> checkTargets(const Preset& preset, const std::vector<Sa
                    lost > 0 ? fmt::format("{} lost of {} (first: sample {})", lost, n, first)
                             : fmt::format("0 lost of {}", n),
                    lost <= t.maxLost});
+  }
+  if (t.maxFalseBoards >= 0) {
+    int found = 0, frames = 0;
+    for (const PointSummary& p : points) {
+      if (p.axis != SweepAxis::kEmpty) continue;
+      frames += p.samples;
+      found += p.falseBoards;
+    }
+    out.push_back({fmt::format("at most {} false {} boards over the empty frames", t.maxFalseBoards,
+                               preset.falseBoardText),
+                   fmt::format("{} found over {} frames", found, frames),
+                   frames > 0 && found <= t.maxFalseBoards});
   }
   if (t.maxFalseDetections >= 0) {
     int posed[4] = {}, raw[4] = {}, frames = 0;

@@ -69,6 +69,7 @@ struct PointSummary {
   double meanTags = 0;
   /// kEmpty: posed and raw false detections per Preset::falseFamilies entry.
   int falsePosed[4] = {}, falseRaw[4] = {};
+  int falseBoards = 0;  ///< kEmpty: boards found (Preset::falseBoard)
   double detectionRate() const { return samples > 0 ? static_cast<double>(found) / samples : 0; }
 };
 std::vector<PointSummary> summarise(const std::vector<Sample>& samples,

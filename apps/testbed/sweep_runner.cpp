@@ -222,6 +222,11 @@ std::unique_ptr<SampleWorker> SampleWorker::create(const Preset& preset, std::st
         }
         w->falseFamilies_.push_back(std::move(f));
       }
+      if (!preset.falseBoardText.empty()) {
+        w->falseBoard_ = CheckerboardTracker::create(
+            1, *BoardSpec::parse(preset.falseBoardText, nullptr), CheckerboardOptions{}, error);
+        if (!w->falseBoard_) return nullptr;
+      }
       break;
   }
   w->image_.assign(static_cast<std::size_t>(w->camera_.width) * w->camera_.height, 0);
@@ -329,8 +334,15 @@ SampleResult SampleWorker::run(const Sample& sample) {
       }
       r.falseRaw[k] = static_cast<uint32_t>(f.detector->counters().detections - before);
     }
+    if (falseBoard_) {
+      TargetObservation obs;
+      falseBoard_->reset();  // a fresh full search on every frame
+      falseBoard_->process(gray, camera_, obs);
+      r.falseBoards = obs.found ? 1 : 0;
+    }
     r.solveMs = msSince(t0);
-    r.status = r.falsePosed[0] > 0 ? SampleStatus::kFound : SampleStatus::kNotFound;
+    r.status =
+        r.falsePosed[0] > 0 || r.falseBoards > 0 ? SampleStatus::kFound : SampleStatus::kNotFound;
     return r;
   }
   TargetObservation obs;

@@ -53,6 +53,8 @@ struct SampleResult {
   /// libapriltag's accepted detections, per Preset::falseFamilies entry.
   uint32_t falsePosed[4] = {0, 0, 0, 0};
   uint32_t falseRaw[4] = {0, 0, 0, 0};
+  /// kEmpty frames: boards found by Preset::falseBoard's tracker (0 or 1).
+  uint32_t falseBoards = 0;
 };
 
 /// Renders a sample (pose, background, light, distortion, sensor) and solves it with the
@@ -90,6 +92,7 @@ class SampleWorker {
     std::vector<std::unique_ptr<TargetTracker>> trackers;  // one per id of the family
   };
   std::vector<FalseFamily> falseFamilies_;
+  std::unique_ptr<TargetTracker> falseBoard_;
   uint64_t frameSeq_ = 0;
   SensorModel sensor_;
   TagLayout cubeLayout_;

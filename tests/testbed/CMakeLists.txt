@@ -37,6 +37,11 @@ add_test(NAME testbed_sweep_tag-false
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_check_test.sh tag-false realistic)
 set_tests_properties(testbed_sweep_tag-false PROPERTIES ENVIRONMENT "${testbed_env}"
                                                         LABELS "testbed;e2e;apriltag" TIMEOUT 600)
+# No board found on the same kind of frames by the default full search.
+add_test(NAME testbed_sweep_board-false
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_check_test.sh board-false realistic)
+set_tests_properties(testbed_sweep_board-false PROPERTIES ENVIRONMENT "${testbed_env}"
+                                                          LABELS "testbed;e2e" TIMEOUT 600)
 add_test(NAME testbed_calibrate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_test.sh)
 set_tests_properties(testbed_calibrate PROPERTIES ENVIRONMENT "${testbed_env}"
                                                   LABELS "testbed;e2e" TIMEOUT 600)
