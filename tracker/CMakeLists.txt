@@ -8,3 +8,6 @@ add_library(edgetrack_tracker STATIC camera_file.cpp board.cpp target_tracker.cp
                                      tag_target.cpp background_search.cpp)
 target_include_directories(edgetrack_tracker PUBLIC ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(edgetrack_tracker PUBLIC ${OpenCV_LIBS} PkgConfig::APRILTAG edgetrack_capture edgetrack_common)
+# The detector's per-pixel loops (blur, saddle response, maxima) vectorise at -O3; GCC 12's -O2
+# cost model leaves them scalar, at twice the cost of a full search (docs/BENCHMARKS.md).
+set_source_files_properties(checkerboard_detector.cpp PROPERTIES COMPILE_OPTIONS -O3)
