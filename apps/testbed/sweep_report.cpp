@@ -364,16 +364,16 @@ std::vector<TargetCheck> checkTargets(const Preset& preset, const std::vector<Sa
                    lost <= t.maxLost});
   }
   if (t.maxFalseBoards >= 0) {
-    int found = 0, frames = 0;
+    int ghosts = 0, frames = 0;
     for (const PointSummary& p : points) {
       if (p.axis != SweepAxis::kEmpty) continue;
       frames += p.samples;
-      found += p.falseBoards;
+      ghosts += p.falseBoards;
     }
     out.push_back({fmt::format("at most {} false {} boards over the empty frames", t.maxFalseBoards,
                                preset.falseBoardText),
-                   fmt::format("{} found over {} frames", found, frames),
-                   frames > 0 && found <= t.maxFalseBoards});
+                   fmt::format("{} found over {} frames", ghosts, frames),
+                   frames > 0 && ghosts <= t.maxFalseBoards});
   }
   if (t.maxFalseDetections >= 0) {
     int posed[4] = {}, raw[4] = {}, frames = 0;
