@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdlib>
 
+#include <opencv2/imgproc.hpp>
+
 namespace edgetrack {
 namespace {
 
@@ -51,15 +53,10 @@ DetectStatus CheckerboardDetector::detect(const cv::Mat& gray, std::vector<cv::P
   // The half-size pass first: a quarter of the pixels, and the board's squares over ~8 px of the
   // frame (the 5 mm board nearer than ~0.6 m on a 1080p, 60-degree camera) are found there.
   if (gray.cols >= 64 && gray.rows >= 64) {
+    // Each half-size pixel the mean of a 2 x 2 block, rounded (OpenCV's exact 2:1 area path).
     half_.create(gray.rows / 2, gray.cols / 2, CV_8UC1);
-    for (int y = 0; y < half_.rows; ++y) {
-      const uint8_t* a = gray.ptr<uint8_t>(2 * y);
-      const uint8_t* b = gray.ptr<uint8_t>(2 * y + 1);
-      uint8_t* out = half_.ptr<uint8_t>(y);
-      for (int x = 0; x < half_.cols; ++x) {
-        out[x] = static_cast<uint8_t>((a[2 * x] + a[2 * x + 1] + b[2 * x] + b[2 * x + 1] + 2) >> 2);
-      }
-    }
+    cv::resize(gray(cv::Rect(0, 0, 2 * half_.cols, 2 * half_.rows)), half_, half_.size(), 0, 0,
+               cv::INTER_AREA);
     // Half-size pixel x covers frame pixels 2x and 2x + 1: its centre is at 2x + 0.5.
     const DetectStatus s = detectAt(half_, 2.0f, 0.5f, corners, stop);
     if (s != DetectStatus::kNotFound) return s;
@@ -123,8 +120,10 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
   junctions_.clear();
   int threshold = static_cast<int>(std::ceil(options_.minResponse * kResponseScale));
   const auto capacity = 2 * static_cast<std::size_t>(options_.maxJunctions);
+  int32_t rowMax[3] = {0, 0, 0};
   const auto responseRow = [&](int y) {
     int32_t* out = responseRows_.data() + static_cast<std::size_t>(y % 3) * cols;
+    int32_t most = 0;
     const uint8_t* a = blurred_.ptr<uint8_t>(y - 1);
     const uint8_t* b = blurred_.ptr<uint8_t>(y);
     const uint8_t* c = blurred_.ptr<uint8_t>(y + 1);
@@ -133,7 +132,9 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
       const int dyy = a[x] + c[x] - 2 * b[x];
       const int dxy = a[x - 1] + c[x + 1] - a[x + 1] - c[x - 1];
       out[x] = dxy * dxy - kResponseScale * dxx * dyy;
+      most = std::max(most, out[x]);
     }
+    rowMax[y % 3] = most;
   };
   responseRow(1);
   responseRow(2);
@@ -143,6 +144,7 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
     const int32_t* up = responseRows_.data() + static_cast<std::size_t>((y - 1) % 3) * cols;
     const int32_t* mid = responseRows_.data() + static_cast<std::size_t>(y % 3) * cols;
     const int32_t* down = responseRows_.data() + static_cast<std::size_t>((y + 1) % 3) * cols;
+    if (rowMax[y % 3] < threshold) continue;  // most rows of most frames: nothing to look at
     for (int x = 2; x < cols - 2; ++x) {
       const int32_t r = mid[x];
       if (r < threshold) continue;
