@@ -72,9 +72,13 @@ DetectStatus CheckerboardDetector::detectAt(const cv::Mat& image, float scale, f
   indexJunctions(image.cols, image.rows);
   seeds_.clear();
   for (int k = 0; k < static_cast<int>(junctions_.size()); ++k) seeds_.push_back(k);
+  // Point-symmetric junctions first (a clutter-filled frame has hundreds of stronger L-shaped
+  // corners, which would use up the seeds), each kind strongest first.
   std::sort(seeds_.begin(), seeds_.end(), [&](int a, int b) {
-    return junctions_[static_cast<std::size_t>(a)].response >
-           junctions_[static_cast<std::size_t>(b)].response;
+    const Junction& p = junctions_[static_cast<std::size_t>(a)];
+    const Junction& q = junctions_[static_cast<std::size_t>(b)];
+    if (p.symmetric != q.symmetric) return p.symmetric;
+    return p.response > q.response;
   });
   int tried = 0;
   for (int seed : seeds_) {
@@ -206,10 +210,39 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
     }
     if (!(hxx * hyy - hxy * hxy < 0)) continue;  // not a saddle
     j.used = false;
+    j.symmetric = pointSymmetric(x0, y0, hxx, hyy, hxy);
     junctions_[kept++] = j;
   }
   junctions_.resize(kept);
   return true;
+}
+
+// Whether the image two pixels either way along the Hessian's eigenvectors is light both ways
+// along one and dark both ways along the other, by minContrast: so at a checkerboard's inner
+// corners (two light and two dark squares, opposite), not at the L-shaped corners of clutter's
+// rectangles or the board's outline (one square against the background), which saddle too.
+bool CheckerboardDetector::pointSymmetric(int x, int y, double hxx, double hyy, double hxy) const {
+  const double mean = 0.5 * (hxx + hyy);
+  const double lp = mean + std::sqrt(0.25 * (hxx - hyy) * (hxx - hyy) + hxy * hxy);
+  // The eigenvector of the positive eigenvalue points into the light squares.
+  double ex = hxy, ey = lp - hxx;
+  if (ex * ex + ey * ey < (lp - hyy) * (lp - hyy) + hxy * hxy) {
+    ex = lp - hyy;
+    ey = hxy;
+  }
+  const double n = std::hypot(ex, ey);
+  if (!(n > 0)) return false;
+  constexpr double kRadiusPx = 2.0;
+  ex *= kRadiusPx / n;
+  ey *= kRadiusPx / n;
+  const auto at = [&](double dx, double dy) {
+    const int px = std::clamp(static_cast<int>(std::lround(x + dx)), 0, blurred_.cols - 1);
+    const int py = std::clamp(static_cast<int>(std::lround(y + dy)), 0, blurred_.rows - 1);
+    return static_cast<int>(blurred_.ptr<uint8_t>(py)[px]);
+  };
+  const int light = std::min(at(ex, ey), at(-ex, -ey));
+  const int dark = std::max(at(-ey, ex), at(ey, -ex));
+  return light - dark >= options_.minContrast;
 }
 
 void CheckerboardDetector::indexJunctions(int cols, int rows) {

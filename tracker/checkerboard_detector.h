@@ -93,6 +93,7 @@ class CheckerboardDetector {
     float response = 0;
     float ux[2] = {0, 0}, uy[2] = {0, 0};  // unit directions of the two edges through it
     bool used = false;                     // part of a grid already tried
+    bool symmetric = false;                // pointSymmetric(): tried as a seed first
   };
 
   // One pass over `image` (the frame or its half-size copy); `scale` maps its pixels to the
@@ -104,6 +105,7 @@ class CheckerboardDetector {
   // Grows a grid from junction `seed`; true with the board's corners in grid_ order when it
   // has the board's size.
   bool growFrom(int seed, const SearchStop& stop);
+  bool pointSymmetric(int x, int y, double hxx, double hyy, double hxy) const;
   int nearest(float px, float py, float radius, int from) const;
   // The four squares around (x, y) with grid steps s (along i) and t (along j): +1 when the
   // squares at +-(s + t) / 2 are the light ones, -1 when they are the dark ones, 0 when the four
