@@ -31,9 +31,9 @@ struct CheckerboardDetectorOptions {
   /// test every grid corner passes). The squares' colours decide the board's origin later with
   /// CheckerboardOptions::minColourContrast; this one keeps faint clutter out of the grid.
   double minContrast = 10.0;
-  /// Smallest saddle response a junction must have, in units of a sharp junction between
-  /// squares one grey level apart: ~0.2 x contrast^2 on a frame blurred by ~1 px, so 25 admits
-  /// a junction of ~11 grey levels; sensor noise of sigma 2 reaches about 8 over a 1080p frame.
+  /// Smallest saddle response (dxy^2 - dxx dyy of the blurred image, grey levels^2 / px^4) a
+  /// junction must have. A sharp junction between squares C grey levels apart gives ~0.07 C^2
+  /// (the rendered 5 mm board at 0.3 m: ~2500), so 25 admits junctions of ~20 grey levels.
   double minResponse = 25.0;
   /// Junctions kept per pass, strongest first: bounds the cost of the grid search on clutter.
   int maxJunctions = 4096;
