@@ -1,15 +1,13 @@
 # SPDX-License-Identifier: Apache-2.0
 find_package(nlohmann_json 3 REQUIRED)
 
-# What both programs share: configuration, the pipeline and its set-up.
+# What both programs share: configuration and the set-up of a pipeline from it.
 add_library(edgetrack_app STATIC common/config.cpp common/tag_layout_file.cpp common/tag_sheet.cpp
-                                 common/pipeline.cpp common/setup.cpp
-                                 common/bench_frames.cpp common/source_supervisor.cpp
-                                 common/image_file.cpp)
+                                 common/setup.cpp common/bench_frames.cpp common/image_file.cpp)
 target_include_directories(edgetrack_app PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(edgetrack_app PUBLIC edgetrack_sim edgetrack_tracker edgetrack_transport
-                                           edgetrack_capture edgetrack_v4l2 edgetrack_libcamera
-                                           edgetrack_common toml11::toml11
+target_link_libraries(edgetrack_app PUBLIC edgetrack_pipeline edgetrack_sim edgetrack_tracker
+                                           edgetrack_transport edgetrack_capture edgetrack_v4l2
+                                           edgetrack_libcamera edgetrack_common toml11::toml11
                                            fmt::fmt spdlog::spdlog)
 target_compile_definitions(edgetrack_app PUBLIC EDGETRACK_VERSION="${PROJECT_VERSION}")
 
@@ -20,11 +18,6 @@ add_library(edgetrackd_core STATIC edgetrackd/notifier.cpp edgetrackd/watchdog.c
                                    edgetrackd/logging.cpp edgetrackd/realtime.cpp
                                    edgetrackd/session.cpp)
 target_link_libraries(edgetrackd_core PUBLIC edgetrack_app PkgConfig::LIBSYSTEMD)
-
-# Replaces malloc for a whole program: linked into the benchmark tool and the allocation test,
-# never into the daemon.
-add_library(edgetrack_alloc_counter OBJECT common/alloc_counter.cpp)
-target_include_directories(edgetrack_alloc_counter PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_executable(edgetrackd edgetrackd/main.cpp)
 target_link_libraries(edgetrackd PRIVATE edgetrackd_core CLI11::CLI11)
@@ -41,9 +34,8 @@ target_compile_definitions(edgetrack PRIVATE
 target_link_libraries(edgetrack PRIVATE edgetrack_app CLI11::CLI11 nlohmann_json::nlohmann_json
                                         ${OpenCV_LIBS})
 
-# The test bed (issue 3): `edgetrack sweep` and `edgetrack calibrate`; --plot finds
+# The test bed (testbed/): `edgetrack sweep` and `edgetrack calibrate`; --plot finds
 # tools/plot_sweep.py in the source tree by default.
-add_subdirectory(testbed)
 target_link_libraries(edgetrack PRIVATE edgetrack_testbed)
 target_compile_definitions(edgetrack PRIVATE EDGETRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "apps/common/bench_frames.h"
-#include "apps/common/heap.h"
+#include "common/heap.h"
 #include "tracker/checkerboard_tracker.h"
 #include "tracker/grid_refiner.h"
 

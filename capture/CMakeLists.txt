@@ -3,9 +3,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
 
-add_library(edgetrack_capture STATIC frame.cpp memory_source.cpp)
+add_library(edgetrack_capture STATIC frame.cpp memory_source.cpp supervised_source.cpp)
 target_include_directories(edgetrack_capture PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(edgetrack_capture PUBLIC edgetrack_common)
+target_link_libraries(edgetrack_capture PUBLIC edgetrack_common PRIVATE spdlog::spdlog)
 
 # The V4L2 source and the MJPEG decoder: small on purpose, so that the test programs that run
 # inside the VM (tests/vm) carry few shared libraries.

@@ -15,10 +15,23 @@ struct SourceInfo {
   double nominalFps = 0;  ///< frames per second the source aims for; 0 if unknown
 };
 
+/// Whether a source's camera is there. Always kStreaming for sources that cannot lose theirs;
+/// a SupervisedSource reports its camera's comings and goings.
+enum class CameraPresence : uint8_t { kStreaming, kWaitingForCamera, kCameraLost };
+
 struct SourceCounters {
   uint64_t delivered = 0;  ///< frames handed out by dequeue()
   uint64_t dropped = 0;    ///< frames the source skipped or lost (sequence gaps, stale frames)
   uint64_t errored = 0;    ///< frames the source saw but refused (driver error flag, corrupt data)
+
+  // A supervised camera's comings and goings (SupervisedSource); zero for other sources.
+  bool supervised = false;  ///< the fields below are meaningful
+  CameraPresence presence = CameraPresence::kStreaming;
+  uint64_t cameraLosses = 0;     ///< times the camera was lost
+  uint64_t cameraReopens = 0;    ///< successful starts after a loss or absence
+  int openFailures = 0;          ///< failed starts since the camera last streamed
+  int lastErrno = 0;             ///< positive errno of the last loss or failed start; 0 if none
+  int64_t nextAttemptUtime = 0;  ///< when the camera is next opened; 0 while it streams
 };
 
 /// A camera-like producer of frames. Sources preallocate their buffers in start(); dequeue() and
@@ -48,6 +61,8 @@ class FrameSource {
   virtual SourceCounters counters() const = 0;
   /// A short human-readable name ("sim", "v4l2:/dev/video0"), valid for the source's lifetime.
   virtual const char* describe() const = 0;
+  /// What the last failure was, where and why, for the log; "" when the source keeps none.
+  virtual const char* lastError() const { return ""; }
   /// How many frames the caller may hold at once.
   virtual int maxOutstanding() const { return 1; }
 };

@@ -57,7 +57,7 @@ class LibcameraSource final : public FrameSource {
   SourceCounters counters() const override;
   const char* describe() const override { return describe_.c_str(); }
   int maxOutstanding() const override;
-  const std::string& lastError() const { return lastError_; }
+  const char* lastError() const override { return lastError_.c_str(); }
 
  private:
   struct Slot {

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "capture/unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace edgetrack {
 

@@ -78,7 +78,7 @@ class V4l2Source final : public FrameSource {
   const char* describe() const override { return describe_.c_str(); }
   int maxOutstanding() const override;
 
-  const std::string& lastError() const { return lastError_; }
+  const char* lastError() const override { return lastError_.c_str(); }
   /// Things start() accepted but that differ from the request (size, rate), or empty.
   const std::string& negotiationNotes() const { return notes_; }
   V4l2SourceStats stats() const { return stats_; }

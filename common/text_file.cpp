@@ -11,6 +11,8 @@
 
 #include <fmt/format.h>
 
+#include "common/unique_fd.h"
+
 namespace edgetrack {
 namespace {
 
@@ -32,7 +34,8 @@ bool readBoundedTextFile(const std::string& path, std::size_t maxBytes, std::str
                          std::string* error) {
   // O_NONBLOCK: opening a FIFO with no writer would otherwise hang here before fstat can refuse
   // it. It changes nothing for a regular file.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  const UniqueFd owner(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY));
+  const int fd = owner.get();
   if (fd < 0) {
     setError(error, fmt::format("{}: cannot open: {}", path,
                                 errno == ENOENT ? "no such file" : std::strerror(errno)));
@@ -73,7 +76,6 @@ bool readBoundedTextFile(const std::string& path, std::size_t maxBytes, std::str
       *text = std::move(all);
     }
   }
-  ::close(fd);
   return ok;
 }
 

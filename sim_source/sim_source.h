@@ -96,7 +96,7 @@ class SimSource final : public FrameSource {
   int maxOutstanding() const override { return config_.bufferCount - 1; }
 
   /// Why start() or dequeue() last failed, or "".
-  const char* lastError() const { return lastError_.data(); }
+  const char* lastError() const override { return lastError_.data(); }
   const Config& config() const { return config_; }
 
  private:

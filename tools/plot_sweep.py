@@ -183,7 +183,7 @@ def main():
                      label="RMS across sight")
         if any(num(r, "with_bound") > 0 for r in pts):
             # The Cramer-Rao bound: the least RMS error any unbiased tracker could have on x
-            # and along the line of sight from these frames (apps/testbed/pose_bound.h).
+            # and along the line of sight from these frames (testbed/pose_bound.h).
             def bound(r, key):
                 return num(r, key) if num(r, "with_bound") > 0 else float("nan")
 

@@ -66,7 +66,7 @@ int Tracker::process(const FrameView& frame, TrackResult& out) {
   }
   if (frame.width != camera_.width || frame.height != camera_.height) {
     fillNotFound(out, obsflags::kCalibrationMismatch);
-    return -EINVAL;
+    return -EDOM;
   }
 
   // The source's pixels stay read-only; the const_cast only satisfies cv::Mat's constructor.

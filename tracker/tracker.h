@@ -29,9 +29,9 @@ class Tracker {
   /// YUYV are converted to luma in a buffer allocated by create()). Always sets out.count to the
   /// number of targets and fills out.targets[0..count) in the order given to create(). Returns 0,
   /// or a negative errno with every observation found=false:
-  ///  -EINVAL   invalid view (null data, stride or size too small), or the frame size differs
-  ///            from the calibration (flag kCalibrationMismatch: never a pose from the wrong
-  ///            intrinsics)
+  ///  -EINVAL   invalid view (null data, stride or size too small): a corrupt frame
+  ///  -EDOM     the frame size differs from the calibration (flag kCalibrationMismatch: never a
+  ///            pose from the wrong intrinsics)
   ///  -ENOTSUP  kMjpeg (not decoded yet)
   int process(const FrameView& frame, TrackResult& out);
 

@@ -18,7 +18,7 @@
 #include <toml.hpp>
 
 #include "apps/common/tag_layout_file.h"
-#include "apps/common/toml_reader.h"
+#include "common/toml_reader.h"
 
 #include "tracker/board.h"
 #include "transport/lcm_url.h"

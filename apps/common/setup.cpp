@@ -102,9 +102,7 @@ std::unique_ptr<FrameSource> makeCameraSource(const DaemonConfig& config, std::s
     for (const auto& ctl : v.controls) vc.controls.push_back({ctl.name, ctl.value});
     auto source = V4l2Source::create(std::move(vc), error);
     if (!source) return nullptr;
-    V4l2Source* raw = source.get();
-    return std::make_unique<SupervisedSource>(std::move(source),
-                                              [raw] { return raw->lastError(); });
+    return std::make_unique<SupervisedSource>(std::move(source));
   }
   const LibcameraSettings& l = config.libcamera;
   LibcameraSourceConfig lc;
@@ -116,8 +114,7 @@ std::unique_ptr<FrameSource> makeCameraSource(const DaemonConfig& config, std::s
   lc.bufferCount = l.buffers;
   auto source = LibcameraSource::create(std::move(lc), error);
   if (!source) return nullptr;
-  LibcameraSource* raw = source.get();
-  return std::make_unique<SupervisedSource>(std::move(source), [raw] { return raw->lastError(); });
+  return std::make_unique<SupervisedSource>(std::move(source));
 }
 
 // `stillImages`: each frame an unrelated picture, so no tracking, no time or CPU budget, and
@@ -282,7 +279,6 @@ std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, st
     }
     parts->source = makeCameraSource(config, error);
     if (!parts->source) return nullptr;
-    parts->supervisor = static_cast<SupervisedSource*>(parts->source.get());
   } else {
     parts->source = SimSource::create(std::move(sc), error);
     if (!parts->source) return nullptr;

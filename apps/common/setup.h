@@ -6,8 +6,8 @@
 #include <string>
 
 #include "apps/common/config.h"
-#include "apps/common/source_supervisor.h"
 #include "capture/frame_source.h"
+#include "capture/supervised_source.h"
 #include "common/camera_model.h"
 #include "tracker/apriltag.h"
 #include "tracker/tracker.h"
@@ -17,10 +17,9 @@ namespace edgetrack {
 struct PipelineParts {
   CameraModel
       camera;  ///< what the tracker uses: the calibration file's, or the renderer's exact one
+  /// Cameras (v4l2, libcamera) come wrapped in a SupervisedSource, which reopens a lost camera
+  /// and says in its counters whether the camera is there.
   std::unique_ptr<FrameSource> source;
-  /// For cameras (v4l2, libcamera): `source` itself, which reopens a lost camera; the frame loop
-  /// asks it which state to report (SupervisedSource::reportedState). nullptr for the sim.
-  SupervisedSource* supervisor = nullptr;
   std::unique_ptr<Tracker> tracker;
   /// One per tag family in use, shared with the tag targets inside `tracker`: the daemon reads
   /// their counters and the tag ids seen without a configured size from here.

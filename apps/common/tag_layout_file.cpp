@@ -12,7 +12,7 @@
 #include <fmt/format.h>
 #include <toml.hpp>
 
-#include "apps/common/toml_reader.h"
+#include "common/toml_reader.h"
 
 namespace edgetrack {
 namespace {

@@ -15,13 +15,13 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "apps/common/alloc_counter.h"
 #include "apps/common/bench_frames.h"
 #include "apps/common/exit_codes.h"
-#include "apps/common/pipeline.h"
 #include "apps/edgetrack/commands.h"
 #include "capture/memory_source.h"
+#include "common/alloc_counter.h"
 #include "common/clock.h"
+#include "pipeline/pipeline.h"
 #include "tracker/checkerboard_tracker.h"
 #include "transport/lcm_bus.h"
 

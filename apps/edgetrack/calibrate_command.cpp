@@ -14,8 +14,8 @@
 
 #include "apps/common/exit_codes.h"
 #include "apps/edgetrack/commands.h"
-#include "apps/testbed/preset.h"
-#include "apps/testbed/sweep_runner.h"
+#include "testbed/preset.h"
+#include "testbed/sweep_runner.h"
 #include "tracker/board.h"
 #include "tracker/camera_file.h"
 #include "tracker/grid_refiner.h"

@@ -4,8 +4,8 @@
 #include <string>
 
 #include "apps/common/exit_codes.h"
-#include "apps/common/heap.h"
 #include "apps/edgetrack/commands.h"
+#include "common/heap.h"
 
 namespace edgetrack {
 CommandRunner addSweepCommand(CLI::App& app);        // sweep_command.cpp

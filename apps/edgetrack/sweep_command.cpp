@@ -14,9 +14,9 @@
 
 #include "apps/common/exit_codes.h"
 #include "apps/edgetrack/commands.h"
-#include "apps/testbed/preset.h"
-#include "apps/testbed/sweep_report.h"
-#include "apps/testbed/sweep_runner.h"
+#include "testbed/preset.h"
+#include "testbed/sweep_report.h"
+#include "testbed/sweep_runner.h"
 
 namespace edgetrack {
 namespace {

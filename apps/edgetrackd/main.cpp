@@ -19,8 +19,6 @@
 
 #include "apps/common/config.h"
 #include "apps/common/exit_codes.h"
-#include "apps/common/heap.h"
-#include "apps/common/pipeline.h"
 #include "apps/common/setup.h"
 #include "apps/edgetrackd/logging.h"
 #include "apps/edgetrackd/notifier.h"
@@ -28,6 +26,9 @@
 #include "apps/edgetrackd/session.h"
 #include "apps/edgetrackd/watchdog.h"
 #include "common/clock.h"
+#include "common/heap.h"
+#include "common/unique_fd.h"
+#include "pipeline/pipeline.h"
 
 namespace edgetrack {
 namespace {
@@ -55,28 +56,22 @@ class SignalFd {
     if (pthread_sigmask(SIG_BLOCK, &mask, nullptr) != 0) return -errno;
     const int fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
     if (fd < 0) return -errno;
-    out->fd_ = fd;
+    out->fd_.reset(fd);
     return 0;
   }
-  SignalFd() = default;
-  SignalFd(const SignalFd&) = delete;
-  SignalFd& operator=(const SignalFd&) = delete;
-  ~SignalFd() {
-    if (fd_ >= 0) close(fd_);
-  }
-  int fd() const { return fd_; }
+  int fd() const { return fd_.get(); }
 
   // The signal number if one is pending, else 0.
   int pending() const {
     signalfd_siginfo info{};
-    const ssize_t n = read(fd_, &info, sizeof(info));
+    const ssize_t n = read(fd_.get(), &info, sizeof(info));
     return n == static_cast<ssize_t>(sizeof(info)) ? static_cast<int>(info.ssi_signo) : 0;
   }
 
   // Blocks until a signal that stops or reloads arrives and returns it.
   int wait() {
     for (;;) {
-      pollfd p{fd_, POLLIN, 0};
+      pollfd p{fd_.get(), POLLIN, 0};
       if (poll(&p, 1, -1) < 0 && errno != EINTR) return 0;
       if (const int sig = pending(); sig != 0 && !ignored(sig)) return sig;
     }
@@ -95,7 +90,7 @@ class SignalFd {
   }
 
  private:
-  int fd_ = -1;
+  UniqueFd fd_;
   uint32_t loggedIgnored_ = 0;  // a bit per signal number already logged
 };
 
@@ -266,9 +261,7 @@ int runDaemon(const Options& options, const DaemonConfig& initial, SignalFd& sig
     // A camera that went away (or is not there yet) is the supervisor's: its dequeue says "no
     // frame" while it reopens with backoff, no pose is published, and the status channel and
     // STATUS= line say CAMERA_LOST or WAITING_FOR_CAMERA; the watchdog keeps being fed.
-    if (SupervisedSource* supervisor = session->supervisor()) {
-      pipeline.setState(supervisor->reportedState(pipeline.state()));
-    }
+    pipeline.setState(reportedState(session->source().counters(), pipeline.state()));
     if (rc < 0 && rc != -EAGAIN) {
       spdlog::error("source {}: {}", session->source().describe(), std::strerror(-rc));
       pipeline.setState(lcmt_status::STATE_ERROR);

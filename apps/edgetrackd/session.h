@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "apps/common/config.h"
-#include "apps/common/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "apps/common/setup.h"
 #include "transport/lcm_bus.h"
 #include "transport/publisher.h"
@@ -35,8 +35,6 @@ class Session {
   const DaemonConfig& config() const { return config_; }
   Pipeline& pipeline() { return *pipeline_; }
   FrameSource& source() { return *parts_->source; }
-  /// The camera supervisor of real cameras; nullptr for the synthetic source.
-  SupervisedSource* supervisor() { return parts_->supervisor; }
   /// The AprilTag detectors of this configuration (one per family in use; empty without tags).
   const std::vector<std::shared_ptr<AprilTagDetector>>& tagDetectors() const {
     return parts_->tagDetectors;

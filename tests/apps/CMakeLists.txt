@@ -5,9 +5,6 @@ edgetrack_add_test(apps_tag_layout_file_test SOURCES tag_layout_file_test.cpp LI
 edgetrack_add_test(apps_tag_sheet_test SOURCES tag_sheet_test.cpp LIBS edgetrack_app LABEL apps)
 edgetrack_add_test(apps_image_file_test SOURCES image_file_test.cpp
                    LIBS edgetrack_app LABEL apps)
-edgetrack_add_test(apps_pipeline_test SOURCES pipeline_test.cpp LIBS edgetrack_app LABEL apps)
-edgetrack_add_test(apps_source_supervisor_test SOURCES source_supervisor_test.cpp
-                   LIBS edgetrack_app LABEL apps)
 
 # The allocation test interposes malloc, so it is one process, run inside a private network
 # namespace (its last case publishes over real LCM UDP multicast).

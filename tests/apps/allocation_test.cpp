@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The steady tracking state allocates nothing: dequeue, track, encode, publish, requeue.
 //
-// malloc and operator new are interposed in this binary (apps/common/alloc_counter.h) and count
+// malloc and operator new are interposed in this binary (common/alloc_counter.h) and count
 // calls made on the frame-loop thread. 1,000 frames after warm-up must make exactly zero.
 #include <malloc.h>
 
@@ -10,11 +10,11 @@
 
 #include <gtest/gtest.h>
 
-#include "apps/common/alloc_counter.h"
 #include "apps/common/bench_frames.h"
-#include "apps/common/pipeline.h"
 #include "capture/memory_source.h"
+#include "common/alloc_counter.h"
 #include "common/clock.h"
+#include "pipeline/pipeline.h"
 #include "tracker/checkerboard_tracker.h"
 #include "transport/lcm_bus.h"
 
@@ -39,7 +39,7 @@ class AllocationTest : public ::testing::Test {
 #if defined(__SANITIZE_ADDRESS__)
     GTEST_SKIP() << "the sanitizer's allocator replaces malloc; this test needs its own";
 #endif
-    // The daemon's heap settings (apps/common/heap.h).
+    // The daemon's heap settings (common/heap.h).
     mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
     mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
     MemorySource::Config sc;

@@ -11,11 +11,13 @@ edgetrack_add_test(capture_mjpeg_decoder_test SOURCES mjpeg_decoder_test.cpp
                    LIBS edgetrack_v4l2 LABEL capture)
 edgetrack_add_test(capture_libcamera_source_test SOURCES libcamera_source_test.cpp
                    LIBS edgetrack_libcamera LABEL capture)
+edgetrack_add_test(capture_supervised_source_test SOURCES supervised_source_test.cpp
+                   LIBS edgetrack_pipeline LABEL capture)
 
 # The tests against the kernel's vivid driver run inside a qemu VM (tests/vm): the host kernel has
 # no V4L2. The program is built here and is not run by ctest directly.
 add_executable(capture_v4l2_vivid_test v4l2_vivid_test.cpp
-                                       ${PROJECT_SOURCE_DIR}/tests/transport/allocation_counter.cpp)
+                                       $<TARGET_OBJECTS:edgetrack_alloc_counter>)
 target_link_libraries(capture_v4l2_vivid_test PRIVATE edgetrack_v4l2 GTest::gtest
                                                       GTest::gtest_main)
 add_test(NAME vm_v4l2_vivid_test

@@ -35,7 +35,8 @@ TEST(LibcameraSourceTest, NoCameraIsEnodevWithAMessageAndCanBeRetried) {
   auto dut_ = LibcameraSource::create(LibcameraSourceConfig{}, &error);
   ASSERT_NE(dut_, nullptr) << error;
   EXPECT_EQ(dut_->start(), -ENODEV);
-  EXPECT_NE(dut_->lastError().find("no camera"), std::string::npos) << dut_->lastError();
+  EXPECT_NE(std::string(dut_->lastError()).find("no camera"), std::string::npos)
+      << dut_->lastError();
   FrameView f;
   EXPECT_EQ(dut_->dequeue(f, 0), -EPIPE);
   // A second try (the daemon retries with backoff) gives the same answer, not a crash: libcamera

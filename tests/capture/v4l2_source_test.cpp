@@ -42,7 +42,7 @@ TEST(V4l2SourceTest, MissingCameraIsEnodevWithAMessage) {
   auto dut_ = V4l2Source::create(config("/dev/video-nonexistent"), &error);
   ASSERT_NE(dut_, nullptr) << error;
   EXPECT_EQ(dut_->start(), -ENODEV);
-  EXPECT_NE(dut_->lastError().find("/dev/video-nonexistent"), std::string::npos)
+  EXPECT_NE(std::string(dut_->lastError()).find("/dev/video-nonexistent"), std::string::npos)
       << dut_->lastError();
   FrameView f;
   EXPECT_EQ(dut_->dequeue(f, 0), -EPIPE);
@@ -56,7 +56,8 @@ TEST(V4l2SourceTest, NodeThatIsNotACameraIsRefused) {
   auto dut_ = V4l2Source::create(config("/dev/null"), &error);
   ASSERT_NE(dut_, nullptr) << error;
   EXPECT_EQ(dut_->start(), -ENOTTY);
-  EXPECT_NE(dut_->lastError().find("not a V4L2 device"), std::string::npos) << dut_->lastError();
+  EXPECT_NE(std::string(dut_->lastError()).find("not a V4L2 device"), std::string::npos)
+      << dut_->lastError();
 }
 
 TEST(V4l2SourceTest, InfoBeforeStartIsTheRequestAndMjpegComesOutGray) {

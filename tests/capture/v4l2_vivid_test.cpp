@@ -18,8 +18,8 @@
 
 #include "capture/v4l2_device.h"
 #include "capture/v4l2_source.h"
+#include "common/alloc_counter.h"
 #include "common/clock.h"
-#include "tests/transport/allocation_counter.h"
 
 namespace edgetrack {
 namespace {
@@ -180,12 +180,12 @@ TEST_F(VividTest, NothingAllocatedBetweenDequeueAndRequeue) {
   FrameView f;
   ASSERT_EQ(nextFrame(*dut_, f), 0);
   dut_->requeue(f);
-  const long before = test::allocationCount();
+  AllocationCounter::start();
   for (int i = 0; i < 10; ++i) {
     ASSERT_EQ(nextFrame(*dut_, f), 0);
     dut_->requeue(f);
   }
-  EXPECT_EQ(test::allocationCount(), before);
+  EXPECT_EQ(AllocationCounter::stop(), 0);
 }
 
 TEST_F(VividTest, MjpegIsRefusedNamingWhatTheDriverOffers) {
@@ -194,8 +194,8 @@ TEST_F(VividTest, MjpegIsRefusedNamingWhatTheDriverOffers) {
   dut_ = V4l2Source::create(vividConfig(PixelFormat::kMjpeg, 640, 480), &error);
   ASSERT_NE(dut_, nullptr) << error;
   EXPECT_EQ(dut_->start(), -EINVAL);
-  EXPECT_NE(dut_->lastError().find("MJPG"), std::string::npos) << dut_->lastError();
-  EXPECT_NE(dut_->lastError().find("YUYV"), std::string::npos) << dut_->lastError();
+  EXPECT_NE(std::string(dut_->lastError()).find("MJPG"), std::string::npos) << dut_->lastError();
+  EXPECT_NE(std::string(dut_->lastError()).find("YUYV"), std::string::npos) << dut_->lastError();
 }
 
 TEST_F(VividTest, GainAndNamedControlsAreAppliedAndReadBack) {
@@ -230,21 +230,24 @@ TEST_F(VividTest, UnknownOrOutOfRangeControlsFailTheStartWithAReason) {
   dut_ = V4l2Source::create(c, &error);
   ASSERT_NE(dut_, nullptr);
   EXPECT_EQ(dut_->start(), -ENOENT);
-  EXPECT_NE(dut_->lastError().find("brightnes"), std::string::npos) << dut_->lastError();
-  EXPECT_NE(dut_->lastError().find("brightness"), std::string::npos) << dut_->lastError();
+  EXPECT_NE(std::string(dut_->lastError()).find("brightnes"), std::string::npos)
+      << dut_->lastError();
+  EXPECT_NE(std::string(dut_->lastError()).find("brightness"), std::string::npos)
+      << dut_->lastError();
   EXPECT_EQ(dut_->device(), nullptr);  // closed again
 
   c.controls = {{"brightness", 1000}};
   dut_ = V4l2Source::create(c, &error);
   EXPECT_EQ(dut_->start(), -ERANGE);
-  EXPECT_NE(dut_->lastError().find("0..255"), std::string::npos) << dut_->lastError();
+  EXPECT_NE(std::string(dut_->lastError()).find("0..255"), std::string::npos) << dut_->lastError();
 
   // vivid's webcam has no exposure control: asking for one must not pass silently.
   c.controls.clear();
   c.exposureUs = 10000;
   dut_ = V4l2Source::create(c, &error);
   EXPECT_EQ(dut_->start(), -ENOENT);
-  EXPECT_NE(dut_->lastError().find("exposure"), std::string::npos) << dut_->lastError();
+  EXPECT_NE(std::string(dut_->lastError()).find("exposure"), std::string::npos)
+      << dut_->lastError();
 }
 
 TEST_F(VividTest, ErrorFlaggedBufferIsRequeuedAndCountedNotDelivered) {
@@ -367,7 +370,8 @@ TEST_P(VividIoctlErrorTest, InjectedErrorFailsOneStartWithTheIoctlNamedAndTheNex
   EXPECT_LT(dut_->start(), 0);
   std::string upper = GetParam();
   for (char& ch : upper) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
-  EXPECT_NE(dut_->lastError().find("VIDIOC_" + upper), std::string::npos) << dut_->lastError();
+  EXPECT_NE(std::string(dut_->lastError()).find("VIDIOC_" + upper), std::string::npos)
+      << dut_->lastError();
   EXPECT_FALSE(dut_->isStreaming());
   ASSERT_EQ(dut_->start(), 0) << dut_->lastError();
   FrameView f;

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
-# Tests of the fusion library; the clock and filter tests count allocations with the transport tests' counter.
-set(counter ${PROJECT_SOURCE_DIR}/tests/transport/allocation_counter.cpp)
+# Tests of the fusion library; the clock and filter tests count allocations
+# (common/alloc_counter.h).
+set(counter $<TARGET_OBJECTS:edgetrack_alloc_counter>)
 edgetrack_add_test(fusion_extrinsics_test SOURCES extrinsics_test.cpp LIBS edgetrack_fusion
                    LABEL fusion)
 edgetrack_add_test(fusion_clock_sync_test SOURCES clock_sync_test.cpp ${counter}

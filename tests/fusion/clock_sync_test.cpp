@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/transport/allocation_counter.h"
+#include "common/alloc_counter.h"
 
 namespace edgetrack {
 namespace {
@@ -239,13 +239,13 @@ TEST(ClockSyncTest, NoAllocationAfterConstruction) {
   for (int64_t h = link.hostStartUtime; h < link.hostStartUtime + 120'000'000; h += kPeriodUs)
     samples.push_back(link.sample(h));
   samples[3000].masterReceiveUtime -= 2'000'000;  // a step on the way
-  const long before = test::allocationCount();
+  AllocationCounter::start();
   int64_t sum = 0;
   for (const ClockSample& s : samples) {
     dut.addSample(s);
     sum += dut.toMasterUtime(s.hostMonotonicUtime);
   }
-  EXPECT_EQ(test::allocationCount(), before);
+  EXPECT_EQ(AllocationCounter::stop(), 0);
   EXPECT_EQ(dut.offsetStepCount(), 2);  // down at the bad sample, back up on the next ones
   EXPECT_NE(sum, 0);
 }

@@ -12,8 +12,8 @@
 #include <gtest/gtest.h>
 #include <Eigen/Cholesky>
 
+#include "common/alloc_counter.h"
 #include "fusion/extrinsics.h"
-#include "tests/transport/allocation_counter.h"
 
 namespace edgetrack {
 namespace {
@@ -419,13 +419,13 @@ TEST(PoseFilterTest, PredictChangesNothingAndNothingAllocates) {
   std::swap(arrival[70], arrival[72]);  // one re-run on the way
   PoseFilter dut;
   PoseFilter reference;
-  const long before = test::allocationCount();
+  AllocationCounter::start();
   double sum = 0;
   for (const auto& m : arrival) {
     dut.addMeasurement(m);
     for (int k = 0; k < 20; ++k) sum += dut.predict(m.exposureUtime + k * 1000).pose.positionM.x();
   }
-  EXPECT_EQ(test::allocationCount(), before);
+  EXPECT_EQ(AllocationCounter::stop(), 0);
   EXPECT_NE(sum, 0);
   for (const auto& m : arrival) reference.addMeasurement(m);
   expectSameState(dut.state(), reference.state(), 0);

@@ -4,8 +4,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "apps/testbed/preset.h"
-#include "apps/testbed/sweep_runner.h"
+#include "testbed/preset.h"
+#include "testbed/sweep_runner.h"
 #include "tracker/board_locator.h"
 #include "tracker/distortion.h"
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The test bed's Cramer-Rao bound: no tracker beats it, ours stays within a small factor of it.
-#include "apps/testbed/pose_bound.h"
+#include "testbed/pose_bound.h"
 
 #include <gtest/gtest.h>
 
@@ -8,9 +8,9 @@
 #include <memory>
 #include <vector>
 
-#include "apps/testbed/preset.h"
-#include "apps/testbed/sweep_report.h"
-#include "apps/testbed/sweep_runner.h"
+#include "testbed/preset.h"
+#include "testbed/sweep_report.h"
+#include "testbed/sweep_runner.h"
 
 namespace edgetrack::testbed {
 namespace {

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tests of the test-bed presets: parsing, errors, the samples they expand to.
-#include "apps/testbed/preset.h"
+#include "testbed/preset.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tests of the sweep reports: per-sample errors, flips, the summary per point, target checks.
-#include "apps/testbed/sweep_report.h"
+#include "testbed/sweep_report.h"
 
 #include <gtest/gtest.h>
 

@@ -34,7 +34,7 @@ edgetrack_add_test(tracker_apriltag_rendered_test SOURCES apriltag_rendered_test
                    LIBS edgetrack_tracker edgetrack_sim LABEL tracker)
 edgetrack_add_test(tracker_tag_bundle_test SOURCES tag_bundle_test.cpp
                    LIBS edgetrack_tag_image_test_support LABEL tracker)
-# Interposes malloc (apps/common/alloc_counter.h): its own binary.
+# Interposes malloc (common/alloc_counter.h): its own binary.
 add_executable(tracker_apriltag_allocation_test apriltag_allocation_test.cpp)
 target_link_libraries(tracker_apriltag_allocation_test PRIVATE edgetrack_tag_image_test_support
                       edgetrack_alloc_counter GTest::gtest GTest::gtest_main)

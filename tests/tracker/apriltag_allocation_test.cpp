@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tracking mode for tags and tag bundles allocates nothing: 1,000 frames through the Tracker.
 //
-// malloc and operator new are interposed in this binary (apps/common/alloc_counter.h) and count
+// malloc and operator new are interposed in this binary (common/alloc_counter.h) and count
 // calls made on the calling thread only: the detector's worker thread (libapriltag allocates on
 // every detection) is not counted, the frame path is.
 #include <malloc.h>
@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include "apps/common/alloc_counter.h"
+#include "common/alloc_counter.h"
 #include "tag_image.h"
 #include "tracker/apriltag.h"
 #include "tracker/apriltag_internal.h"
@@ -28,7 +28,7 @@ class AprilTagAllocationTest : public ::testing::Test {
 #if defined(__SANITIZE_ADDRESS__)
     GTEST_SKIP() << "the sanitizer's allocator replaces malloc; this test needs its own";
 #endif
-    // The daemon's heap settings (apps/common/heap.h).
+    // The daemon's heap settings (common/heap.h).
     mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
     mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
     // A tag and a cube moving smoothly; played forwards then backwards, so the path loops.

@@ -160,7 +160,7 @@ TEST_F(TrackerTest, FlagsCalibrationMismatchInsteadOfAWrongPose) {
   const CameraModel bigger = CameraModel::fromVerticalFov(1920, 1080, 60.0);
   const cv::Mat image = test::renderBoard(board_, truth_, bigger);
   TrackResult out;
-  EXPECT_EQ(dut_->process(view(image, PixelFormat::kGray8), out), -EINVAL);
+  EXPECT_EQ(dut_->process(view(image, PixelFormat::kGray8), out), -EDOM);
   ASSERT_EQ(out.count, 2u);
   for (uint32_t i = 0; i < out.count; ++i) {
     EXPECT_FALSE(out.targets[i].found);
@@ -182,6 +182,8 @@ TEST_F(TrackerTest, RefusesInvalidViews) {
   EXPECT_EQ(dut_->process(v, out), -EINVAL);
   EXPECT_EQ(out.count, 2u);
   EXPECT_FALSE(out.targets[0].found);
+  // A corrupt view is not a calibration mismatch.
+  EXPECT_EQ(out.targets[0].flags & obsflags::kCalibrationMismatch, 0u);
 }
 
 TEST_F(TrackerTest, ResultsRefreshEveryFrame) {

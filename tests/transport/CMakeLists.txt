@@ -6,7 +6,7 @@ edgetrack_add_test(transport_recording_bus_test SOURCES recording_bus_test.cpp
                    LIBS edgetrack_transport LABEL transport)
 edgetrack_add_test(transport_lcm_bus_test SOURCES lcm_bus_test.cpp LIBS edgetrack_transport
                    LABEL transport)
-edgetrack_add_test(transport_publisher_test SOURCES publisher_test.cpp allocation_counter.cpp
+edgetrack_add_test(transport_publisher_test SOURCES publisher_test.cpp $<TARGET_OBJECTS:edgetrack_alloc_counter>
                    LIBS edgetrack_transport LABEL transport)
 edgetrack_add_test(transport_latency_stats_test SOURCES latency_stats_test.cpp
                    LIBS edgetrack_transport LABEL transport)

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/transport/allocation_counter.h"
+#include "common/alloc_counter.h"
 #include "tests/transport/sample_messages.h"
 #include "transport/decode.h"
 #include "transport/lcm_bus.h"
@@ -153,13 +153,13 @@ TEST(PublisherAllocationTest, PublishingAllocatesNothing) {
   ASSERT_EQ(dut.publishPose(pose), 0);  // first call also computes LCM's cached fingerprints
   ASSERT_EQ(dut.publishStatus(status), 0);
   ASSERT_EQ(dut.publishTruth(truth), 0);
-  const long before = test::allocationCount();
+  AllocationCounter::start();
   for (int i = 0; i < 100; ++i) {
     ASSERT_EQ(dut.publishPose(pose), 0);
     ASSERT_EQ(dut.publishStatus(status), 0);
     ASSERT_EQ(dut.publishTruth(truth), 0);
   }
-  EXPECT_EQ(test::allocationCount() - before, 0);
+  EXPECT_EQ(AllocationCounter::stop(), 0);
   EXPECT_STREQ(bus.lastChannel, "EDGETRACK_TRUTH_CAMERA_0003");
   EXPECT_EQ(bus.lastSize, dut.truthBufferSize());
 }

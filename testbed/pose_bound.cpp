@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The Cramer-Rao bound on a board's pose from one frame's pixels: the best any estimator can do.
-#include "apps/testbed/pose_bound.h"
+#include "testbed/pose_bound.h"
 
 #include <Eigen/Dense>
 #include <algorithm>

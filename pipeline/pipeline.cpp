@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The daemon's frame loop: source -> tracker -> publisher, with the status it reports.
-#include "apps/common/pipeline.h"
+#include "pipeline/pipeline.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -48,8 +48,6 @@ Pipeline::Pipeline(FrameSource& source, Tracker& tracker, Publisher& publisher,
   status_.camera_id = options_.cameraId;
   intervalStartUtime_ = monotonicUtime();
   stateSinceUtime_ = intervalStartUtime_;
-  // Once per pipeline, not per status: the daemon hands cameras over wrapped in a supervisor.
-  supervisor_ = dynamic_cast<const SupervisedSource*>(&source_);
 }
 
 void Pipeline::setState(int8_t state) {
@@ -73,8 +71,10 @@ int Pipeline::step(int timeoutMs) {
   ++intervalFrames_;
 
   const int trackRc = tracker_.process(view, result_);
-  if (trackRc == -EINVAL) {
+  if (trackRc == -EDOM) {
     setState(lcmt_status::STATE_CALIBRATION_MISMATCH);
+  } else if (trackRc == -EINVAL) {
+    ++framesRefused_;  // a corrupt view: no pose, counted with the source's refused frames
   } else if (state_ == lcmt_status::STATE_STARTING ||
              state_ == lcmt_status::STATE_CALIBRATION_MISMATCH) {
     setState(lcmt_status::STATE_RUNNING);
@@ -142,7 +142,7 @@ void Pipeline::publishStatusIfDue(int64_t nowUtime, bool force) {
   // A source that counts its own drops sees the same gaps the sequence numbers show; the larger
   // of the two covers sources that do not count.
   status_.frames_dropped = static_cast<int64_t>(std::max(c.dropped, framesDroppedBySequence_));
-  status_.frames_errored = static_cast<int64_t>(c.errored);
+  status_.frames_errored = static_cast<int64_t>(c.errored + framesRefused_);
   status_.poses_published = static_cast<int64_t>(posesPublished_);
   const double seconds = interval > 0 ? interval * 1e-6 : 1.0;
   status_.frame_rate_hz = intervalFrames_ / seconds;
@@ -162,12 +162,14 @@ void Pipeline::publishStatusIfDue(int64_t nowUtime, bool force) {
     intervalFound_[i] = 0;
   }
   status_.time_in_state_us = std::max<int64_t>(nowUtime - stateSinceUtime_, 0);
-  if (supervisor_ != nullptr) {
-    status_.camera_losses = static_cast<int64_t>(supervisor_->losses());
-    status_.camera_reopens = static_cast<int64_t>(supervisor_->reopens());
-    status_.camera_open_failures = supervisor_->openFailures();
-    status_.camera_last_errno = supervisor_->lastErrno();
-    status_.camera_retry_in_us = supervisor_->retryInUs(nowUtime);
+  if (c.supervised) {
+    status_.camera_losses = static_cast<int64_t>(c.cameraLosses);
+    status_.camera_reopens = static_cast<int64_t>(c.cameraReopens);
+    status_.camera_open_failures = c.openFailures;
+    status_.camera_last_errno = c.lastErrno;
+    status_.camera_retry_in_us = c.presence == CameraPresence::kStreaming
+                                     ? 0
+                                     : std::max<int64_t>(c.nextAttemptUtime - nowUtime, 0);
   }
   if (tagDetectors_ != nullptr) {
     int64_t cpuUs = 0;
@@ -192,6 +194,22 @@ void Pipeline::publishStatusIfDue(int64_t nowUtime, bool force) {
   intervalFrames_ = 0;
   intervalPoses_ = 0;
   intervalStartUtime_ = nowUtime;
+}
+
+int8_t reportedState(const SourceCounters& source, int8_t pipelineState) {
+  switch (source.presence) {
+    case CameraPresence::kWaitingForCamera:
+      return lcmt_status::STATE_WAITING_FOR_CAMERA;
+    case CameraPresence::kCameraLost:
+      return lcmt_status::STATE_CAMERA_LOST;
+    case CameraPresence::kStreaming:
+      break;
+  }
+  if (pipelineState == lcmt_status::STATE_WAITING_FOR_CAMERA ||
+      pipelineState == lcmt_status::STATE_CAMERA_LOST) {
+    return lcmt_status::STATE_STARTING;
+  }
+  return pipelineState;
 }
 
 }  // namespace edgetrack

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // A sweep's results: per-sample errors, the CSV, the summary per sweep point and the target checks.
-#include "apps/testbed/sweep_report.h"
+#include "testbed/sweep_report.h"
 
-#include "apps/testbed/pose_bound.h"
+#include "testbed/pose_bound.h"
 
 #include <algorithm>
 #include <array>

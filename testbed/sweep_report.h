@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "apps/testbed/preset.h"
-#include "apps/testbed/sweep_runner.h"
+#include "testbed/preset.h"
+#include "testbed/sweep_runner.h"
 
 namespace edgetrack::testbed {
 

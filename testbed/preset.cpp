@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Test-bed presets: which poses to photograph, how realistically, and the targets to meet.
-#include "apps/testbed/preset.h"
+#include "testbed/preset.h"
 
 #include <algorithm>
 #include <cmath>
@@ -13,14 +13,14 @@
 #include <fmt/format.h>
 #include <toml.hpp>
 
-#include "apps/common/toml_reader.h"
+#include "common/toml_reader.h"
 
 #include "sim_source/renderer.h"
 
 namespace edgetrack::testbed {
 namespace {
 
-// The presets/*.toml files, compiled in by apps/testbed/CMakeLists.txt.
+// The presets/*.toml files, compiled in by testbed/CMakeLists.txt.
 const std::pair<const char*, const char*> kBuiltin[] = {
 #include "builtin_presets.inc"
 };

@@ -6,7 +6,6 @@
 #include <memory>
 #include <vector>
 
-#include "apps/common/source_supervisor.h"
 #include "capture/frame_source.h"
 #include "tracker/apriltag.h"
 #include "tracker/observation.h"
@@ -76,13 +75,12 @@ class Pipeline {
 
   int8_t state_ = lcmt_status::STATE_STARTING;
   int64_t stateSinceUtime_ = 0;  ///< when state_ last changed (time_in_state_us)
-  /// The source itself when it is a supervised camera: its loss/reopen counters go in the status.
-  const SupervisedSource* supervisor_ = nullptr;
   const std::vector<std::shared_ptr<AprilTagDetector>>* tagDetectors_ = nullptr;
   int64_t detectionCpuUsAtIntervalStart_ = 0;
   uint64_t framesProcessed_ = 0;
   uint64_t posesPublished_ = 0;
   uint64_t framesDroppedBySequence_ = 0;
+  uint64_t framesRefused_ = 0;  // views the tracker refused as corrupt
   uint64_t lastSequence_ = 0;
   bool haveSequence_ = false;
   // Counts over the current status interval.
@@ -93,5 +91,11 @@ class Pipeline {
   uint16_t targetIds_[kMaxTargets] = {};
   uint32_t targetCount_ = 0;
 };
+
+/// The lcmt_status state to publish, given the pipeline's own and the source's counters: while a
+/// supervised camera is away, WAITING_FOR_CAMERA or CAMERA_LOST; once it streams again, STARTING
+/// in place of those (the pipeline turns it into RUNNING on the next tracked frame); otherwise
+/// the pipeline's.
+int8_t reportedState(const SourceCounters& source, int8_t pipelineState);
 
 }  // namespace edgetrack

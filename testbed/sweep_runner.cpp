@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Renders and solves a preset's samples, in parallel worker processes with a timeout per sample.
-#include "apps/testbed/sweep_runner.h"
+#include "testbed/sweep_runner.h"
 
 #include <poll.h>
 #include <signal.h>
@@ -17,7 +17,8 @@
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 
-#include "apps/testbed/pose_bound.h"
+#include "common/unique_fd.h"
+#include "testbed/pose_bound.h"
 
 namespace edgetrack::testbed {
 namespace {
@@ -52,10 +53,19 @@ bool readAll(int fd, void* data, std::size_t size) {
   return true;
 }
 
+// A pipe's read end in ends[0], its write end in ends[1]. False with errno set on failure.
+bool openPipe(UniqueFd (&ends)[2]) {
+  int fds[2];
+  if (::pipe(fds) != 0) return false;
+  ends[0].reset(fds[0]);
+  ends[1].reset(fds[1]);
+  return true;
+}
+
 struct Worker {
   pid_t pid = -1;
-  int request = -1;   // parent writes sample indices
-  int response = -1;  // parent reads SampleResults
+  UniqueFd request;   // parent writes sample indices
+  UniqueFd response;  // parent reads SampleResults
   bool busy = false;
   uint32_t sample = 0;
   std::size_t lane = SIZE_MAX;  // index into the lane list; SIZE_MAX: none
@@ -64,9 +74,8 @@ struct Worker {
 };
 
 void closeWorker(Worker& w, bool kill) {
-  if (w.request >= 0) ::close(w.request);
-  if (w.response >= 0) ::close(w.response);
-  w.request = w.response = -1;
+  w.request.reset();
+  w.response.reset();
   if (w.pid > 0) {
     if (kill) ::kill(w.pid, SIGKILL);
     int status = 0;
@@ -104,46 +113,38 @@ void closeWorker(Worker& w, bool kill) {
 
 bool spawn(Worker& w, const Preset& preset, const std::vector<Sample>& samples,
            const std::vector<Worker>& all, std::string* error) {
-  int toChild[2];
-  int fromChild[2];
-  if (::pipe(toChild) != 0) {
+  UniqueFd toChild[2];
+  UniqueFd fromChild[2];
+  if (!openPipe(toChild) || !openPipe(fromChild)) {
     *error = fmt::format("pipe: {}", std::strerror(errno));
-    return false;
-  }
-  if (::pipe(fromChild) != 0) {
-    *error = fmt::format("pipe: {}", std::strerror(errno));
-    ::close(toChild[0]);
-    ::close(toChild[1]);
     return false;
   }
   const pid_t pid = ::fork();
   if (pid < 0) {
     *error = fmt::format("fork: {}", std::strerror(errno));
-    for (int fd : {toChild[0], toChild[1], fromChild[0], fromChild[1]}) ::close(fd);
     return false;
   }
   if (pid == 0) {
-    // The other workers' pipe ends must close here, or they would never see end-of-file.
+    // The other workers' pipe ends must close here, or they would never see end-of-file. The
+    // child leaves by _exit, so its copies of the owners never run their destructors.
     for (const Worker& o : all) {
-      if (o.request >= 0) ::close(o.request);
-      if (o.response >= 0) ::close(o.response);
+      if (o.request.isValid()) ::close(o.request.get());
+      if (o.response.isValid()) ::close(o.response.get());
     }
-    ::close(toChild[1]);
-    ::close(fromChild[0]);
-    workerMain(preset, samples, toChild[0], fromChild[1]);
+    toChild[1].reset();
+    fromChild[0].reset();
+    workerMain(preset, samples, toChild[0].get(), fromChild[1].get());
   }
-  ::close(toChild[0]);
-  ::close(fromChild[1]);
   w.pid = pid;
-  w.request = toChild[1];
-  w.response = fromChild[0];
+  w.request = std::move(toChild[1]);
+  w.response = std::move(fromChild[0]);
   w.busy = false;
   int32_t ready = -1;
-  if (!readAll(w.response, &ready, sizeof ready) || ready != 0) {
+  if (!readAll(w.response.get(), &ready, sizeof ready) || ready != 0) {
     uint32_t length = 0;
     std::array<char, 4096> message{};
-    if (!readAll(w.response, &length, sizeof length) || length >= message.size() ||
-        !readAll(w.response, message.data(), length)) {
+    if (!readAll(w.response.get(), &length, sizeof length) || length >= message.size() ||
+        !readAll(w.response.get(), message.data(), length)) {
       std::snprintf(message.data(), message.size(), "the worker process died while starting");
     }
     *error = fmt::format("cannot start a test-bed worker: {}", message.data());
@@ -428,7 +429,7 @@ int runSweep(const Preset& preset, const std::vector<Sample>& samples, const Run
         w.sample = index;
         w.busy = true;
         w.deadline = Clock::now() + timeout;
-        if (!writeAll(w.request, &index, sizeof index)) {
+        if (!writeAll(w.request.get(), &index, sizeof index)) {
           if (!restart(w, SampleStatus::kError)) return -1;
         }
       }
@@ -439,7 +440,7 @@ int runSweep(const Preset& preset, const std::vector<Sample>& samples, const Run
     const auto now = Clock::now();
     for (Worker& w : workers) {
       if (!w.busy) continue;
-      fds.push_back({w.response, POLLIN, 0});
+      fds.push_back({w.response.get(), POLLIN, 0});
       owners.push_back(&w);
       wait = std::min(wait, std::max(Clock::duration::zero(), w.deadline - now));
     }
@@ -456,7 +457,7 @@ int runSweep(const Preset& preset, const std::vector<Sample>& samples, const Run
       Worker& w = *owners[k];
       if ((fds[k].revents & (POLLIN | POLLHUP | POLLERR)) != 0) {
         SampleResult r;
-        if (readAll(w.response, &r, sizeof r) && r.index == w.sample) {
+        if (readAll(w.response.get(), &r, sizeof r) && r.index == w.sample) {
           results[w.sample] = r;
           finish(w);
         } else if (!restart(w, SampleStatus::kError)) {

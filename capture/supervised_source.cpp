@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Keeps a camera source streaming across unplugs, stalls and fatal errors, with backoff.
-#include "apps/common/source_supervisor.h"
+#include "capture/supervised_source.h"
 
 #include <unistd.h>
 
@@ -11,7 +11,6 @@
 #include <spdlog/spdlog.h>
 
 #include "common/clock.h"
-#include "edgetrack/lcmt_status.hpp"
 
 namespace edgetrack {
 namespace {
@@ -24,11 +23,26 @@ bool isAbsence(int rc) {
 
 }  // namespace
 
-SupervisedSource::SupervisedSource(std::unique_ptr<FrameSource> inner,
-                                   std::function<std::string()> lastError,
-                                   SupervisorOptions options)
-    : inner_(std::move(inner)), lastError_(std::move(lastError)), options_(options) {
+SupervisedSource::SupervisedSource(std::unique_ptr<FrameSource> inner, SupervisorOptions options)
+    : inner_(std::move(inner)), options_(options) {
   backoffUs_ = options_.initialBackoffUs;
+}
+
+SourceCounters SupervisedSource::counters() const {
+  SourceCounters c = inner_->counters();
+  c.supervised = true;
+  c.presence = state_;
+  c.cameraLosses = losses_;
+  c.cameraReopens = reopens_;
+  c.openFailures = failedAttempts_;
+  c.lastErrno = lastErrno_;
+  c.nextAttemptUtime = state_ == State::kStreaming ? 0 : nextAttemptUtime_;
+  return c;
+}
+
+const char* SupervisedSource::why(int rc) const {
+  const char* message = inner_->lastError();
+  return message[0] != '\0' ? message : std::strerror(-rc);
 }
 
 int SupervisedSource::tryStart(int64_t now) {
@@ -47,12 +61,10 @@ int SupervisedSource::tryStart(int64_t now) {
   }
   // The first failure is a warning, the rest (every backoff period, for as long as it takes) debug.
   if (failedAttempts_ == 0) {
-    spdlog::warn("camera {}: {} (retrying every {} s at most)", inner_->describe(),
-                 lastError_ ? lastError_() : std::string(std::strerror(-rc)),
+    spdlog::warn("camera {}: {} (retrying every {} s at most)", inner_->describe(), why(rc),
                  static_cast<double>(options_.maxBackoffUs) / 1e6);
   } else {
-    spdlog::debug("camera {}: still unavailable: {}", inner_->describe(),
-                  lastError_ ? lastError_() : std::string(std::strerror(-rc)));
+    spdlog::debug("camera {}: still unavailable: {}", inner_->describe(), why(rc));
   }
   ++failedAttempts_;
   lastErrno_ = -rc;
@@ -126,22 +138,6 @@ void SupervisedSource::requeue(const FrameView& frame) {
 int64_t SupervisedSource::retryInUs(int64_t nowUtime) const {
   if (state_ == State::kStreaming) return 0;
   return std::max<int64_t>(nextAttemptUtime_ - nowUtime, 0);
-}
-
-int8_t SupervisedSource::reportedState(int8_t pipelineState) const {
-  switch (state_) {
-    case State::kWaitingForCamera:
-      return lcmt_status::STATE_WAITING_FOR_CAMERA;
-    case State::kCameraLost:
-      return lcmt_status::STATE_CAMERA_LOST;
-    case State::kStreaming:
-      break;
-  }
-  if (pipelineState == lcmt_status::STATE_WAITING_FOR_CAMERA ||
-      pipelineState == lcmt_status::STATE_CAMERA_LOST) {
-    return lcmt_status::STATE_STARTING;
-  }
-  return pipelineState;
 }
 
 }  // namespace edgetrack

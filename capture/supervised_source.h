@@ -3,7 +3,6 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <string>
 
@@ -29,26 +28,22 @@ struct SupervisorOptions {
 /// once, every failure is retried.
 class SupervisedSource final : public FrameSource {
  public:
-  enum class State : uint8_t { kStreaming, kWaitingForCamera, kCameraLost };
+  using State = CameraPresence;
 
-  /// `lastError` gives the inner source's message for its last failure (for the log).
-  SupervisedSource(std::unique_ptr<FrameSource> inner, std::function<std::string()> lastError,
-                   SupervisorOptions options = {});
+  explicit SupervisedSource(std::unique_ptr<FrameSource> inner, SupervisorOptions options = {});
 
   int start() override;
   void stop() override;
   int dequeue(FrameView& frame, int timeoutMs) override;
   void requeue(const FrameView& frame) override;
   SourceInfo info() const override { return inner_->info(); }
-  SourceCounters counters() const override { return inner_->counters(); }
+  /// The inner source's frame counters, with the camera's presence, losses and reopens.
+  SourceCounters counters() const override;
   const char* describe() const override { return inner_->describe(); }
+  const char* lastError() const override { return inner_->lastError(); }
   int maxOutstanding() const override { return inner_->maxOutstanding(); }
 
   State state() const { return state_; }
-  /// The lcmt_status state to publish, given the pipeline's own: WAITING_FOR_CAMERA or
-  /// CAMERA_LOST while the camera is away; once it streams again, STARTING in place of those
-  /// (the pipeline turns it into RUNNING on the next tracked frame); otherwise the pipeline's.
-  int8_t reportedState(int8_t pipelineState) const;
   uint64_t losses() const { return losses_; }    ///< times the camera was lost
   uint64_t reopens() const { return reopens_; }  ///< successful starts after a loss or absence
   /// Failed starts since the camera last streamed (0 while it streams).
@@ -64,10 +59,11 @@ class SupervisedSource final : public FrameSource {
 
  private:
   void lose(int rc, int64_t now);
+  /// The inner source's message for a failure, or strerror of `rc` when it keeps none.
+  const char* why(int rc) const;
   int tryStart(int64_t now);
 
   std::unique_ptr<FrameSource> inner_;
-  std::function<std::string()> lastError_;
   SupervisorOptions options_;
   State state_ = State::kWaitingForCamera;
   bool everStreamed_ = false;

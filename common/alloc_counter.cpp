@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Counts heap allocations made by one thread: how the allocation-free frame path is checked.
-#include "apps/common/alloc_counter.h"
+#include "common/alloc_counter.h"
 
 #include <cerrno>
 #include <cstddef>

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tests of SupervisedSource: waiting for a camera, losing it, reopening it with backoff.
-#include "apps/common/source_supervisor.h"
+#include "capture/supervised_source.h"
 
 #include <unistd.h>
 
@@ -9,9 +9,9 @@
 
 #include <gtest/gtest.h>
 
-#include "apps/common/pipeline.h"
 #include "common/clock.h"
 #include "edgetrack/lcmt_status.hpp"
+#include "pipeline/pipeline.h"
 #include "transport/recording_bus.h"
 
 namespace edgetrack {
@@ -53,6 +53,7 @@ class ScriptedCamera final : public FrameSource {
   SourceInfo info() const override { return {}; }
   SourceCounters counters() const override { return {}; }
   const char* describe() const override { return "scripted"; }
+  const char* lastError() const override { return "why"; }
 
  private:
   static int pop(std::deque<int>& q) {
@@ -83,8 +84,7 @@ class SupervisedSourceTest : public ::testing::Test {
     SupervisorOptions o;
     o.initialBackoffUs = 1000;  // 1 ms: the tests wait for real, briefly
     o.maxBackoffUs = 4000;
-    dut_ = std::make_unique<SupervisedSource>(
-        std::move(cam), [] { return std::string("why"); }, o);
+    dut_ = std::make_unique<SupervisedSource>(std::move(cam), o);
   }
   // Calls dequeue until a frame comes (at most `tries` calls); returns the calls it took.
   int untilFrame(FrameView& f, int tries = 200) {
@@ -104,21 +104,22 @@ TEST_F(SupervisedSourceTest, StreamsWhenTheCameraIsThere) {
   ASSERT_EQ(dut_->dequeue(f, 10), 0);
   dut_->requeue(f);
   EXPECT_EQ(cam_->requeues, 1);
-  EXPECT_EQ(dut_->reportedState(lcmt_status::STATE_RUNNING), lcmt_status::STATE_RUNNING);
+  EXPECT_EQ(reportedState(dut_->counters(), lcmt_status::STATE_RUNNING),
+            lcmt_status::STATE_RUNNING);
 }
 
 TEST_F(SupervisedSourceTest, AbsentCameraIsWaitedForNotFatal) {
   cam_->startResults = {-ENODEV, -ENODEV, -ENODEV};
   ASSERT_EQ(dut_->start(), 0);
   EXPECT_EQ(dut_->state(), SupervisedSource::State::kWaitingForCamera);
-  EXPECT_EQ(dut_->reportedState(lcmt_status::STATE_STARTING),
+  EXPECT_EQ(reportedState(dut_->counters(), lcmt_status::STATE_STARTING),
             lcmt_status::STATE_WAITING_FOR_CAMERA);
   FrameView f;
   EXPECT_EQ(dut_->dequeue(f, 0), -EAGAIN);  // nothing delivered while it is away
   ASSERT_GT(untilFrame(f), 0);
   EXPECT_EQ(cam_->starts, 4);
   EXPECT_EQ(dut_->reopens(), 1u);
-  EXPECT_EQ(dut_->reportedState(lcmt_status::STATE_WAITING_FOR_CAMERA),
+  EXPECT_EQ(reportedState(dut_->counters(), lcmt_status::STATE_WAITING_FOR_CAMERA),
             lcmt_status::STATE_STARTING);
 }
 
@@ -139,7 +140,8 @@ TEST_F(SupervisedSourceTest, UnplugIsCameraLostThenReopenedWithSequenceContinuin
   cam_->startResults = {-ENODEV, -ENOENT};
   EXPECT_EQ(dut_->dequeue(f, 10), -EAGAIN);
   EXPECT_EQ(dut_->state(), SupervisedSource::State::kCameraLost);
-  EXPECT_EQ(dut_->reportedState(lcmt_status::STATE_RUNNING), lcmt_status::STATE_CAMERA_LOST);
+  EXPECT_EQ(reportedState(dut_->counters(), lcmt_status::STATE_RUNNING),
+            lcmt_status::STATE_CAMERA_LOST);
   EXPECT_EQ(cam_->stops, 1);
   EXPECT_EQ(dut_->losses(), 1u);
   ASSERT_GT(untilFrame(f), 0);
@@ -226,8 +228,7 @@ TEST_F(SupervisedSourceTest, PipelineStatusCarriesTheCameraCounters) {
   SupervisorOptions o;
   o.initialBackoffUs = 100'000;
   o.maxBackoffUs = 200'000;
-  dut_ = std::make_unique<SupervisedSource>(
-      std::move(cam), [] { return std::string("why"); }, o);
+  dut_ = std::make_unique<SupervisedSource>(std::move(cam), o);
   RecordingBus bus;
   Publisher publisher(bus, PublisherChannels{}, 0);
   Pipeline pipeline(*dut_, *tracker, publisher, PipelineOptions{});
@@ -241,14 +242,14 @@ TEST_F(SupervisedSourceTest, PipelineStatusCarriesTheCameraCounters) {
   };
   ASSERT_EQ(dut_->start(), 0);
   ASSERT_EQ(pipeline.step(0), 0);
-  pipeline.setState(dut_->reportedState(pipeline.state()));
+  pipeline.setState(reportedState(dut_->counters(), pipeline.state()));
   EXPECT_EQ(pipeline.state(), lcmt_status::STATE_RUNNING);
 
   cam_->dequeueResults = {-ENODEV};
   cam_->startResults = {-ENODEV};
   const int64_t beforeLoss = monotonicUtime();
   EXPECT_EQ(pipeline.step(0), -EAGAIN);
-  pipeline.setState(dut_->reportedState(pipeline.state()));
+  pipeline.setState(reportedState(dut_->counters(), pipeline.state()));
   const int64_t lostAt = monotonicUtime();
   usleep(2000);
   pipeline.publishStatusIfDue(monotonicUtime(), true);
@@ -270,7 +271,7 @@ TEST_F(SupervisedSourceTest, PipelineStatusCarriesTheCameraCounters) {
 
   for (int i = 0; i < 1000 && pipeline.framesProcessed() < 2; ++i) {
     pipeline.step(2);
-    pipeline.setState(dut_->reportedState(pipeline.state()));
+    pipeline.setState(reportedState(dut_->counters(), pipeline.state()));
   }
   ASSERT_EQ(pipeline.framesProcessed(), 2u);
   pipeline.publishStatusIfDue(monotonicUtime(), true);

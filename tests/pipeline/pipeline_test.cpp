@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Tests of the daemon's pipeline: what reaches the wire, in which order, and what never does.
-#include "apps/common/pipeline.h"
+#include "pipeline/pipeline.h"
 
 #include <cmath>
 #include <limits>
@@ -201,6 +201,46 @@ TEST_F(PipelineTest, CalibrationMismatchPublishesNoPoseAndSaysSo) {
   EXPECT_TRUE(poses().empty());
   dut_->publishStatusIfDue(0, true);
   EXPECT_EQ(lastStatus().state, lcmt_status::STATE_CALIBRATION_MISMATCH);
+}
+
+// A source whose one frame is a corrupt view: its last row is short.
+class CorruptViewSource final : public FrameSource {
+ public:
+  int start() override { return 0; }
+  void stop() override {}
+  int dequeue(FrameView& f, int) override {
+    if (given_) return -EPIPE;
+    given_ = true;
+    f = FrameView{};
+    f.data = pixels_.data();
+    f.width = kWidth;
+    f.height = kHeight;
+    f.strideBytes = kWidth;
+    f.sizeBytes = pixels_.size() - 1;
+    return 0;
+  }
+  void requeue(const FrameView&) override {}
+  SourceInfo info() const override { return {}; }
+  SourceCounters counters() const override { return {}; }
+  const char* describe() const override { return "corrupt"; }
+
+ private:
+  std::vector<uint8_t> pixels_ = std::vector<uint8_t>(kWidth * kHeight, 128);
+  bool given_ = false;
+};
+
+TEST_F(PipelineTest, CorruptViewIsCountedNotTakenForACalibrationMismatch) {
+  build(1);
+  CorruptViewSource corrupt;
+  PipelineOptions options;
+  options.cameraId = 3;  // the publisher's
+  Pipeline pipeline(corrupt, *tracker_, *publisher_, options);
+  ASSERT_EQ(pipeline.step(0), 0);
+  EXPECT_TRUE(poses().empty());
+  pipeline.publishStatusIfDue(0, true);
+  const lcmt_status s = lastStatus();
+  EXPECT_NE(s.state, lcmt_status::STATE_CALIBRATION_MISMATCH);
+  EXPECT_EQ(s.frames_errored, 1);
 }
 
 TEST_F(PipelineTest, StatusCountsFramesPosesAndFoundRate) {

@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "apps/testbed/preset.h"
 #include "common/camera_model.h"
 #include "sim_source/renderer.h"
 #include "sim_source/sensor_model.h"
 #include "sim_source/tagged_object.h"
+#include "testbed/preset.h"
 #include "tracker/apriltag.h"
 #include "tracker/checkerboard_tracker.h"
 #include "tracker/target_tracker.h"
