@@ -41,7 +41,7 @@ target_compile_definitions(edgetrack PRIVATE
 target_link_libraries(edgetrack PRIVATE edgetrack_app CLI11::CLI11 nlohmann_json::nlohmann_json
                                         ${OpenCV_LIBS})
 
-# The test bed (issue 3): `edgetrack sweep` and `edgetrack calibrate`; --plot finds
+# The test bed: `edgetrack sweep` and `edgetrack calibrate`; --plot finds
 # tools/plot_sweep.py in the source tree by default.
 add_subdirectory(testbed)
 target_link_libraries(edgetrack PRIVATE edgetrack_testbed)

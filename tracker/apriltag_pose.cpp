@@ -148,7 +148,7 @@ bool solveCandidates(const CameraModel& camera, const Eigen::Vector3d* points,
   out.pose = pose;
   // One tag's four corners leave the fit two degrees of freedom, and its edges are fitted so
   // well that those residuals say nothing of the pose's error: the test bed found errors of up to
-  // 100 times the covariance's sigma on single tags near face-on (docs/ACCURACY.md, sixth stop).
+  // 100 times the covariance's sigma on single tags near face-on (docs/ACCURACY.md, covariance).
   // Unknown, then, rather than wrong. Several tags check each other: their covariance held.
   out.covarianceValid = results[chosen].covarianceValid && count > 4;
   out.covariance = results[chosen].covariance;

@@ -606,7 +606,7 @@ bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
   // with them only to ~0.01 px on rendered cubes, which cost up to 0.4 degree: not worth it.
   // On a small tag the corners come from the grid, which are not the four lines', or, where
   // the grid fails, from short edges whose pose the planar ambiguity dominates: the test bed
-  // found that covariance off by tens of sigma (docs/ACCURACY.md, sixth stop). Unknown, then.
+  // found that covariance off by tens of sigma (docs/ACCURACY.md, covariance). Unknown, then.
   if (small) refineTagGrid(gray, family, id, camera, refined);
   return true;
 }

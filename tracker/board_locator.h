@@ -34,7 +34,7 @@ struct BoardRegion {
 ///
 /// Why: OpenCV's findChessboardCorners thresholds the whole frame and links every quad it finds;
 /// with sensor noise on a flat background or clutter that is tens of thousands of quads and
-/// seconds to minutes a frame (FACTS.md). The response is one pass over the frame (tens of
+/// seconds to minutes a frame. The response is one pass over the frame (tens of
 /// milliseconds) and does not care about noise far from the board; a detector then only sees
 /// the region.
 std::vector<BoardRegion> locateBoards(const cv::Mat& gray, int minJunctions, int maxRegions);

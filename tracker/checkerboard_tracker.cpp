@@ -619,7 +619,7 @@ bool CheckerboardTracker::solve(const CameraModel& camera, const Pose* warmStart
     // covariance scales the residual variance by 1 / (2 N - 6) degrees of freedom; the errors
     // have 2 (nx + ny) - 6 of them, so the pose moves ~(2 N - 6) / (2 (nx + ny) - 6) times
     // more, in variance, than it says (4.25 on a 9 x 6 board; the test bed measured ~4.5, see
-    // docs/ACCURACY.md, sixth stop).
+    // docs/ACCURACY.md, "The published covariance").
     const double corners = static_cast<double>(targetPoints_.size());
     const double lines = board_.innerCornersX + board_.innerCornersY;
     if (2 * lines > 6) {

@@ -36,7 +36,7 @@ struct GridRefinerOptions {
   bool centredProfiles = true;
   /// 12 px: wider spacings (boards nearer than ~0.4 m on the default camera) get the centroid,
   /// 20 times cheaper on squares of ~15 px (bench/tracker_bench: ~0.09 against ~1.7 ms a
-  /// refinement), which keeps a tracked frame within issue 4's 0.2 ms. Its errors under the test
+  /// refinement), which keeps a tracked frame within its 0.2 ms budget. Its errors under the test
   /// bed's realistic profile are 3.4-4.5 times the Cramer-Rao bound there, against 2.4-3.9 with
   /// profiles (docs/ACCURACY.md); infinity gives every spacing profiles.
   double centredBelowPx = 12.0;

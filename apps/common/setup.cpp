@@ -19,7 +19,7 @@ namespace edgetrack {
 namespace {
 
 // Longest a frame waits for a full search in the daemon: a little over one frame at 30 Hz, and
-// within issue 4's 50 ms bound with the frame copy the worker needs.
+// within the 50 ms worst-case bound with the frame copy the worker needs.
 constexpr double kDaemonSearchBudgetMs = 40;
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;

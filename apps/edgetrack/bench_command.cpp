@@ -249,7 +249,7 @@ int runBench(const BenchOptions& o) {
                              [&] { return prototypeSolve(board[next++ % board.size()], camera); }));
   }
 
-  // The frames that stalled OpenCV's search for minutes (FACTS.md): the board at 0.95 m with
+  // The frames that stall OpenCV's search for minutes: the board at 0.95 m with
   // sensor noise of sigma 1 grey level. Only the bounded search is run on them: the others
   // cannot be stopped once started.
   std::vector<cv::Mat> noisy;

@@ -195,7 +195,7 @@ TEST(ConfigTest, CalibrationPathIsRelativeToTheConfigFile) {
   EXPECT_EQ(dut_->calibrationPath, "/etc/edgetrack/cam.yaml");
 }
 
-// --- [source] kind = "v4l2" and "libcamera" (issue 5) ---
+// --- [source] kind = "v4l2" and "libcamera" ---
 
 constexpr const char* kV4l2 = R"(
 [camera]

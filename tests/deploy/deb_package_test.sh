@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
 # The Debian package, as CI checks it: cpack builds the .deb, dpkg -c lists it (every piece the
-# issue names must be there), apt installs it with its dependencies, the installed edgetrackd runs
+# test expects must be there), apt installs it with its dependencies, the installed edgetrackd runs
 # (--version, --check-config on the installed /etc/edgetrack/edgetrackd.toml), the installed unit
 # verifies, and the package is purged again, leaving nothing behind.
 # Installing changes this machine, so it needs root and runs alone (RUN_SERIAL); without root it

@@ -78,7 +78,7 @@ TEST_F(PoseBoundTest, TrackerErrorsLieAboveTheBoundAndWithinThreeTimesIt) {
   // (sample 11) and near its centre (sample 14). The tracker is unbiased to well under its
   // scatter here, so its mean squared range error over 40 noise draws must be at least the
   // bound's variance (40 draws: the ratio of a variance to its estimate is within 0.5-1.6 at
-  // 99.8 %); the fifth stop measured it 1.9-2.3 times the bound in RMS, so 3 times catches a
+  // 99.8 %); the test bed measured it 1.9-2.3 times the bound in RMS, so 3 times catches a
   // bound that claims too much.
   for (int index : {11, 14}) {
     const Scatter s = scatter(*worker, samples[index], 40);

@@ -545,7 +545,7 @@ TEST(AprilTagBackgroundTest, SpentBudgetSkipsDetectionsAndCountsThem) {
   EXPECT_EQ(c.skippedForBudget, 5u);  // the frame after: spent again
 }
 
-// The accuracy targets, reduced: a 50 mm tag36h11 at 1 m and at 2 m (23 px across),
+// The tag presets' accuracy targets, reduced: a 50 mm tag36h11 at 1 m and at 2 m (23 px across),
 // sensor noise sigma 2, 12 poses tilted up to ~35 degrees, each seen in 3 frames of slow motion
 // (the first by full detection, the others tracked). Found in every frame (at 2 m with
 // decimate 1); position RMS at most 1 mm at 1 m. The figures are printed for docs/ACCURACY.md.

@@ -217,7 +217,7 @@ TEST_F(CheckerboardTrackerTest, FindsSmallFarBoardWithoutFastCheck) {
 
 TEST_F(CheckerboardTrackerTest, FindsANoisyFarBoardWithoutFastCheck) {
   // 0.9 m (squares of 5.2 px), defocused, 3 grey levels of noise on a flat background: OpenCV's
-  // search of the whole frame ran for seconds to minutes on such frames (FACTS.md); the search
+  // search of the whole frame runs for seconds to minutes on such frames; the search
   // looks in the regions the X-junction locator finds first.
   CheckerboardOptions options;
   options.fastCheck = false;
