@@ -19,10 +19,9 @@ foreach(preset repeat distance distance-far rotation)
   set_tests_properties(testbed_sweep_${preset} PROPERTIES ENVIRONMENT "${testbed_env}"
                                                           LABELS "testbed;e2e" TIMEOUT 600)
 endforeach()
-# rotation was registered disabled until the fifth stop: at its two positions, the frame's
-# left and right edges, pitch +-70 is a sheared view that neither the locator nor the grid
-# refiner handled (docs/ACCURACY.md). distance-far was disabled until the third.
-# Issue 6's targets for tags and tagged objects, as reduced presets (presets/ctest/tag-*,
+# rotation's two positions are the frame's left and right edges, where pitch +-70 is a sheared
+# view the locator and the grid refiner must handle (docs/ACCURACY.md, "Corner refinement").
+# The targets for tags and tagged objects, as reduced presets (presets/ctest/tag-*,
 # cube-turn): tag found in >= 99 % out to 2 m and position RMS <= 1 mm at 1 m; no IPPE flip
 # across rotation at 0.5 m; the cube through both full turns (one tracker instance each) with no
 # lost frame and error <= 0.5 mm and 0.2 deg; no false tag36h11 detection on empty frames.
