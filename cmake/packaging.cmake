@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # Install rules and the Debian package (CPack DEB): programs, the systemd unit, the example
-# configuration under /etc/edgetrack, the .lcm definitions, generated C/C++ bindings, the Java jar.
+# configuration under /etc/edgetrack, the .lcm definitions, generated C/C++ bindings, the Java jar,
+# the Python package.
 #
 # Paths that depend on the prefix (the unit's ExecStart, /etc versus PREFIX/etc) are decided at
 # install time, not configure time, so one build serves both `cmake --install build` (default
@@ -43,6 +44,37 @@ if(TARGET edgetrack_lcm_java)
   install(FILES ${PROJECT_BINARY_DIR}/transport/edgetrack_lcmtypes.jar
           DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
 endif()
+# The Python package (python/CMakeLists.txt builds it). EDGETRACK_PYTHON_INSTALL_DIR empty (the
+# default) means Debian's places, chosen at install time from the prefix: lib/python3/dist-packages
+# under /usr (the Debian package), else lib/python3.X/dist-packages, which Debian's python3
+# searches under /usr/local. A relative path is taken under the prefix, an absolute one as is.
+set(EDGETRACK_PYTHON_INSTALL_DIR "" CACHE PATH
+    "Directory for the Python package edgetrack (empty: Debian's dist-packages for the prefix)")
+set(edgetrack_python_versioned lib/python3/dist-packages)
+if(EDGETRACK_PYTHON3)
+  execute_process(COMMAND ${EDGETRACK_PYTHON3} -c
+                          "import sys; print('%d.%d' % sys.version_info[:2])"
+                  OUTPUT_VARIABLE edgetrack_python_version OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(edgetrack_python_version MATCHES "^3\\.[0-9]+$")
+    set(edgetrack_python_versioned lib/python${edgetrack_python_version}/dist-packages)
+  endif()
+endif()
+install(CODE "
+  set(dir \"${EDGETRACK_PYTHON_INSTALL_DIR}\")
+  if(dir STREQUAL \"\")
+    if(CMAKE_INSTALL_PREFIX STREQUAL \"/usr\")
+      set(dir lib/python3/dist-packages)
+    else()
+      set(dir ${edgetrack_python_versioned})
+    endif()
+  endif()
+  if(NOT IS_ABSOLUTE \"\${dir}\")
+    set(dir \"\${CMAKE_INSTALL_PREFIX}/\${dir}\")
+  endif()
+  file(INSTALL DESTINATION \"\${dir}\" TYPE DIRECTORY
+       FILES \"${PROJECT_BINARY_DIR}/python/edgetrack\" FILES_MATCHING PATTERN \"*.py\"
+       PATTERN __pycache__ EXCLUDE)
+")
 install(FILES README.md docs/DESIGN.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 # Ready-made tagged-object layouts, for `kind = "tag_bundle"` and `edgetrack print-tags`.
 install(FILES presets/objects/cube50.toml presets/objects/plate3.toml
@@ -91,7 +123,8 @@ set(CPACK_DEBIAN_PACKAGE_DEPENDS "libegl-mesa0, libgl1-mesa-dri")
 # `edgetrack spy` and lcm-logger need these; the daemon does not.
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS
     "liblcm-bin, liblcm-java, default-jre-headless | java-runtime-headless, libjchart2d-java")
-set(CPACK_DEBIAN_PACKAGE_SUGGESTS "liblcm-dev")
+# python3 for the Python package (the daemon needs none).
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "liblcm-dev, python3")
 set(edgetrack_deb_dir ${PROJECT_BINARY_DIR}/debian-control)
 file(MAKE_DIRECTORY ${edgetrack_deb_dir})
 # dpkg keeps an operator's edits to a conffile across upgrades (and asks before replacing it).
