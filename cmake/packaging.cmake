@@ -76,6 +76,8 @@ install(CODE "
        PATTERN __pycache__ EXCLUDE)
 ")
 install(FILES README.md docs/DESIGN.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(PROGRAMS examples/python/print_poses.py examples/python/sim_loop.py
+        DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples/python)
 # Ready-made tagged-object layouts, for `kind = "tag_bundle"` and `edgetrack print-tags`.
 install(FILES presets/objects/cube50.toml presets/objects/plate3.toml
         DESTINATION ${CMAKE_INSTALL_DATADIR}/edgetrack/objects)
