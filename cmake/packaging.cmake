@@ -138,7 +138,9 @@ file(WRITE ${edgetrack_deb_dir}/postrm
      "#!/bin/sh\nset -e\nif [ -d /run/systemd/system ]; then systemctl daemon-reload || true; fi\n")
 file(WRITE ${edgetrack_deb_dir}/prerm
      "#!/bin/sh\nset -e\nif [ -d /run/systemd/system ] && [ \"$1\" = remove ]; then\n"
-     "  systemctl stop edgetrackd.service || true\nfi\n")
+     "  systemctl stop edgetrackd.service || true\nfi\n"
+     "# Byte code python3 wrote beside the package's modules; dpkg knows only the modules.\n"
+     "rm -rf /usr/lib/python3/dist-packages/edgetrack/__pycache__\n")
 file(CHMOD ${edgetrack_deb_dir}/postinst ${edgetrack_deb_dir}/postrm ${edgetrack_deb_dir}/prerm
      PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ
                  WORLD_EXECUTE)

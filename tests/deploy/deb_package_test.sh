@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: Apache-2.0
 # The Debian package, as CI checks it: cpack builds the .deb, dpkg -c lists it (every piece the
 # issue names must be there), apt installs it with its dependencies, the installed edgetrackd runs
-# (--version, --check-config on the installed /etc/edgetrack/edgetrackd.toml), the installed unit
-# verifies, and the package is purged again, leaving nothing behind.
+# (--version, --check-config on the installed /etc/edgetrack/edgetrackd.toml), Debian's python3
+# imports the installed Python package, the installed unit verifies, and the package is purged
+# again, leaving nothing behind.
 # Installing changes this machine, so it needs root and runs alone (RUN_SERIAL); without root it
 # says so and is skipped (exit 77), it does not pass.
 # Needs: BUILD_DIR.
@@ -34,7 +35,11 @@ for path in ./usr/bin/edgetrackd ./usr/bin/edgetrack ./usr/lib/systemd/system/ed
   ./usr/lib/systemd/system/edgetrackd@.service \
   ./etc/edgetrack/edgetrackd.toml ./usr/share/edgetrack/lcmtypes/lcmt_pose.lcm \
   ./usr/include/edgetrack/lcmt_pose.hpp ./usr/include/edgetrack_lcmt_pose.h \
-  ./usr/share/java/edgetrack_lcmtypes.jar ./usr/share/doc/edgetrack/examples/99-edgetrack-camera.rules; do
+  ./usr/share/java/edgetrack_lcmtypes.jar ./usr/share/doc/edgetrack/examples/99-edgetrack-camera.rules \
+  ./usr/lib/python3/dist-packages/edgetrack/__init__.py \
+  ./usr/lib/python3/dist-packages/edgetrack/lcmt_pose.py \
+  ./usr/lib/python3/dist-packages/edgetrack/subscriber.py \
+  ./usr/share/doc/edgetrack/examples/python/print_poses.py; do
   grep -q " $path\$" "$tmp/contents" && pass "dpkg -c lists $path" || fail "dpkg -c lacks $path"
 done
 dpkg-deb -f "$deb" Depends >"$tmp/depends"
@@ -58,6 +63,13 @@ expect_exit 0 "installed edgetrackd --check-config /etc/edgetrack/edgetrackd.tom
 expect_exit 0 "installed edgetrack spy finds the installed jar" -- env -u EDGETRACK_LCMTYPES_JAR \
   /usr/bin/edgetrack spy --print-command
 expect_in "$tmp/out" "/usr/share/java/edgetrack_lcmtypes.jar" "spy puts /usr/share/java/edgetrack_lcmtypes.jar on the class path"
+# Debian's python3 finds the package with no PYTHONPATH, and decodes without an LCM module.
+expect_exit 0 "installed Python package imports and decodes" -- env -u PYTHONPATH -C / \
+  /usr/bin/python3 -c 'import sys, edgetrack.subscriber as s
+p = s.decode_payload(s.lcmt_pose().encode())
+print(s.__file__, type(p).__name__, "lcm" in sys.modules)'
+expect_in "$tmp/out" "/usr/lib/python3/dist-packages/edgetrack/subscriber.py lcmt_pose False" \
+  "the package is the installed one and needs no lcm module"
 if command -v systemd-analyze >/dev/null; then
   expect_exit 0 "installed unit passes systemd-analyze verify" -- systemd-analyze verify \
     /usr/lib/systemd/system/edgetrackd.service
@@ -69,7 +81,8 @@ else
   fail "purge: $(tail -10 "$tmp/purge.log")"
 fi
 left=""
-for f in /usr/bin/edgetrackd /usr/lib/systemd/system/edgetrackd.service /etc/edgetrack/edgetrackd.toml; do
+for f in /usr/bin/edgetrackd /usr/lib/systemd/system/edgetrackd.service /etc/edgetrack/edgetrackd.toml \
+  /usr/lib/python3/dist-packages/edgetrack; do
   [ -e "$f" ] && left="$left $f"
 done
 [ -z "$left" ] && pass "nothing left after purge" || fail "left after purge:$left"
