@@ -4,7 +4,7 @@
 
     PYTHONPATH=build/python python3 examples/python/sim_loop.py [--rate-hz 100] [--duration S]
 
-The loop runs at --rate-hz (100 Hz by default; 1000 works on an idle core). At each step it reads
+The loop runs at --rate-hz (100 Hz by default; 1000 needs a core to itself). At each step it reads
 every pose that has arrived (without waiting), keeps the last two per target and extrapolates
 linearly from them to the present: position at constant velocity, orientation at constant
 angular velocity. That is the step where a simulation would set its objects' poses; here the
