@@ -439,7 +439,7 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
                "target,lane,ambiguity,ambiguous,tracked,tag_count,err_pos_mm,"
                "false_posed_0,false_raw_0,false_posed_1,false_raw_1,view_angle_deg,"
                "err_range_mm,err_lateral_mm,nees_position,nees_orientation,bound_x_mm,bound_y_mm,"
-               "bound_z_mm,bound_range_mm,centred_profiles_below_px\n");
+               "bound_z_mm,bound_range_mm,centred_profiles_below_px,solve_cpu_ms\n");
   const Realism& re = preset.realism;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
@@ -498,7 +498,7 @@ bool writeSamplesCsv(const std::string& path, const Preset& preset,
     } else {
       std::fprintf(f, ",,,,");
     }
-    std::fprintf(f, ",%g\n", preset.centredProfilesBelowPx);
+    std::fprintf(f, ",%g,%.3f\n", preset.centredProfilesBelowPx, r.solveCpuMs);
   }
   const bool ok = std::fclose(f) == 0;
   if (!ok && error != nullptr) *error = fmt::format("{}: write failed", path);
@@ -678,6 +678,36 @@ std::string formatViewAngles(const std::vector<Sample>& samples,
                      100.0 * found[b] / n[b]);
   }
   return s;
+}
+
+std::string formatSolveTimes(const std::vector<SampleResult>& results) {
+  std::vector<double> wall, cpu;
+  wall.reserve(results.size());
+  cpu.reserve(results.size());
+  uint32_t worst = 0;
+  double worstCpu = -1;
+  for (const SampleResult& r : results) {
+    if (r.status == SampleStatus::kError || r.status == SampleStatus::kTimeout) continue;
+    wall.push_back(r.solveMs);
+    cpu.push_back(r.solveCpuMs);
+    if (r.solveCpuMs > worstCpu) {
+      worstCpu = r.solveCpuMs;
+      worst = r.index;
+    }
+  }
+  if (wall.empty()) return {};
+  const auto quantile = [](std::vector<double>& v, double q) {
+    const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return v[k];
+  };
+  const double wallMax = *std::max_element(wall.begin(), wall.end());
+  return fmt::format(
+      "| solve time per sample ({} samples) | p50 | p99 | max |\n|---|---|---|---|\n"
+      "| wall clock, ms | {:.2f} | {:.2f} | {:.2f} |\n"
+      "| CPU of the tracker's thread, ms | {:.2f} | {:.2f} | {:.2f} (sample {}) |\n",
+      wall.size(), quantile(wall, 0.5), quantile(wall, 0.99), wallMax, quantile(cpu, 0.5),
+      quantile(cpu, 0.99), worstCpu, worst);
 }
 
 std::string formatChecks(const std::vector<TargetCheck>& checks) {

@@ -107,6 +107,11 @@ std::string formatCovarianceCheck(const std::vector<PointSummary>& points);
 /// boundRms) per point, with their ratio (1 = as good as any unbiased tracker can be); empty
 /// when no sample had a bound.
 std::string formatBoundCheck(const std::vector<PointSummary>& points);
+/// Wall-clock and CPU time of the tracker per sample (SampleResult::solveMs, solveCpuMs): p50,
+/// p99 and max, and the sample that took the most CPU, as a Markdown table; empty if no sample
+/// was solved.
+std::string formatSolveTimes(const std::vector<SampleResult>& results);
+
 std::string formatViewAngles(const std::vector<Sample>& samples,
                              const std::vector<SampleResult>& results);
 std::string formatChecks(const std::vector<TargetCheck>& checks);

@@ -29,6 +29,13 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+// CPU time this thread has used, milliseconds.
+double threadCpuMs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
 bool writeAll(int fd, const void* data, std::size_t size) {
   const auto* p = static_cast<const uint8_t*>(data);
   while (size > 0) {
@@ -321,6 +328,7 @@ SampleResult SampleWorker::run(const Sample& sample) {
   ++frameSeq_;
   if (preset_.target == TargetType::kNone) {
     const auto t0 = Clock::now();
+    const double cpu0 = threadCpuMs();
     for (std::size_t k = 0; k < falseFamilies_.size() && k < 4; ++k) {
       FalseFamily& f = falseFamilies_[k];
       const uint64_t before = f.detector->counters().detections;
@@ -342,6 +350,7 @@ SampleResult SampleWorker::run(const Sample& sample) {
       r.falseBoards = obs.found ? 1 : 0;
     }
     r.solveMs = msSince(t0);
+    r.solveCpuMs = threadCpuMs() - cpu0;
     r.status =
         r.falsePosed[0] > 0 || r.falseBoards > 0 ? SampleStatus::kFound : SampleStatus::kNotFound;
     return r;
@@ -351,8 +360,10 @@ SampleResult SampleWorker::run(const Sample& sample) {
   if (!preset_.sequence || sample.laneStart) tracker_->reset();
   tracker_->beginFrame(frameSeq_);
   const auto t0 = Clock::now();
+  const double cpu0 = threadCpuMs();
   tracker_->process(gray, camera_, obs);
   r.solveMs = msSince(t0);
+  r.solveCpuMs = threadCpuMs() - cpu0;
   r.flags = obs.flags;
   r.corners = obs.cornerCount;
   r.reprojectionPx = obs.reprojectionErrorPx;

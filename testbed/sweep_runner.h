@@ -39,6 +39,9 @@ struct SampleResult {
   double renderMs = 0;
   double effectsMs = 0;  ///< SensorModel
   double solveMs = 0;    ///< the tracker, wall clock
+  /// The tracker, CPU time of the worker's thread (the test bed's tracker runs on the caller's
+  /// thread: no search budget, so no search worker).
+  double solveCpuMs = 0;
   /// Tags and cubes: TargetObservation::ambiguity and the tags whose corners were used.
   double ambiguity = 0;
   uint32_t tagCount = 0;

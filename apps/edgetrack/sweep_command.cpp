@@ -157,6 +157,9 @@ int runSweepCommand(const SweepOptions& o) {
   if (const std::string views = formatViewAngles(samples, results); !views.empty()) {
     table += "\n" + views;
   }
+  if (const std::string times = formatSolveTimes(results); !times.empty()) {
+    table += "\n" + times;
+  }
   if (const std::string honest = formatCovarianceCheck(points); !honest.empty()) {
     table += "\n" + honest;
   }

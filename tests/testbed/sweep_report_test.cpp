@@ -279,6 +279,24 @@ TEST(SweepReportTest, DetectionIsTabulatedByViewAngle) {
   EXPECT_EQ(formatViewAngles(s, r), "");
 }
 
+TEST(SweepReportTest, SolveTimesGiveTheWorstCpuSampleAndSkipUnsolvedOnes) {
+  std::vector<SampleResult> results(101);
+  for (uint32_t i = 0; i < results.size(); ++i) {
+    results[i].index = i;
+    results[i].status = SampleStatus::kNotFound;
+    results[i].solveMs = 2.0 * i;
+    results[i].solveCpuMs = i;
+  }
+  results[40].solveCpuMs = 500;  // the worst
+  results[7].status = SampleStatus::kTimeout;
+  results[7].solveCpuMs = 900;  // not solved: not counted
+  const std::string t = formatSolveTimes(results);
+  EXPECT_NE(t.find("(100 samples)"), std::string::npos) << t;
+  EXPECT_NE(t.find("| wall clock, ms | 102.00 | 198.00 | 200.00 |"), std::string::npos) << t;
+  EXPECT_NE(t.find("| 500.00 (sample 40) |"), std::string::npos) << t;
+  EXPECT_EQ(formatSolveTimes({}), "");
+}
+
 TEST(SweepReportTest, FalseDetectionsOfTheFirstFamilyAreBounded) {
   Preset p;
   p.target = TargetType::kNone;
