@@ -13,13 +13,18 @@ target_link_libraries(edgetrack_app PUBLIC edgetrack_sim edgetrack_tracker edget
                                            fmt::fmt spdlog::spdlog)
 target_compile_definitions(edgetrack_app PUBLIC EDGETRACK_VERSION="${PROJECT_VERSION}")
 
-# The daemon's systemd pieces (notify, watchdog, journald logging, real time, reload sessions),
-# a library so that tests/deploy can link them.
+# What every daemon of the project shares with systemd (notify, the progress watchdog, journald
+# logging, signals as a signalfd), on nothing of the pipeline: edgetrack-fuser links it too.
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
-add_library(edgetrackd_core STATIC edgetrackd/notifier.cpp edgetrackd/watchdog.cpp
-                                   edgetrackd/logging.cpp edgetrackd/realtime.cpp
-                                   edgetrackd/session.cpp)
-target_link_libraries(edgetrackd_core PUBLIC edgetrack_app PkgConfig::LIBSYSTEMD)
+add_library(edgetrack_daemon STATIC edgetrackd/notifier.cpp edgetrackd/watchdog.cpp
+                                    edgetrackd/logging.cpp edgetrackd/signal_fd.cpp)
+target_include_directories(edgetrack_daemon PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(edgetrack_daemon PUBLIC PkgConfig::LIBSYSTEMD fmt::fmt spdlog::spdlog)
+
+# edgetrackd's own pieces (real time, reload sessions), a library so that tests/deploy can link
+# them.
+add_library(edgetrackd_core STATIC edgetrackd/realtime.cpp edgetrackd/session.cpp)
+target_link_libraries(edgetrackd_core PUBLIC edgetrack_daemon edgetrack_app)
 
 # Replaces malloc for a whole program: linked into the benchmark tool and the allocation test,
 # never into the daemon.

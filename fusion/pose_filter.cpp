@@ -303,6 +303,13 @@ PosePrediction predictFromState(const FilterState& state, const PoseFilterOption
   return out;
 }
 
+FilterState propagateState(const FilterState& state, const PoseFilterOptions& options,
+                           int64_t masterUtime) {
+  FilterState out = state;
+  if (out.started) propagate(out, masterUtime, options);
+  return out;
+}
+
 TrackStatus PoseFilter::status(int64_t masterUtime) const {
   return statusOf(state_, options_, masterUtime);
 }

@@ -181,6 +181,12 @@ PosePrediction predictFromState(const FilterState& state, const PoseFilterOption
                                 int64_t masterUtime);
 TrackStatus statusOf(const FilterState& state, const PoseFilterOptions& options,
                      int64_t masterUtime);
+/// The whole state (and its 12x12 covariance) carried to `masterUtime` by the motion model, as
+/// the filter does between measurements: for a fuser that publishes predicted states. The
+/// lifecycle fields (lastAcceptedUtime, acceptedCount) stay. A state not started is returned as it
+/// is. Allocation-free.
+FilterState propagateState(const FilterState& state, const PoseFilterOptions& options,
+                           int64_t masterUtime);
 
 /// exp and log between rotation vectors (rad) and unit quaternions; log's angle is in [0, pi].
 Eigen::Quaterniond quaternionFromRotationVector(const Eigen::Vector3d& v);

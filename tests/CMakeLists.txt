@@ -10,7 +10,7 @@ function(edgetrack_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABEL}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(module common capture sim_source tracker transport fusion apps testbed deploy)
+foreach(module common capture sim_source tracker transport fusion apps fuser testbed deploy)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -2,7 +2,7 @@
 # Transport: LCM message types (C++ and Java bindings generated at build time) and the publisher.
 
 # Debian's LCM 1.3.1 ships no lcm_wrap_types, so the lcm-gen rules are written out here.
-set(EDGETRACK_LCM_TYPES lcmt_pose lcmt_status lcmt_truth)
+set(EDGETRACK_LCM_TYPES lcmt_pose lcmt_status lcmt_truth lcmt_fused_target lcmt_fusion_status)
 set(lcm_gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
 set(lcm_java_dir ${CMAKE_CURRENT_BINARY_DIR}/java)
 set(lcm_files)

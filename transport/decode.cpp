@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 
 namespace edgetrack {
 
@@ -92,6 +93,61 @@ bool isValidTruth(const lcmt_truth& m) {
   return allFinite(m.position_m, 3) && isUnitQuaternion(m.orientation_wxyz);
 }
 
+bool isValidFusedTarget(const lcmt_fused_target& m) {
+  if (m.sequence < 0 || m.target_id < 0) return false;
+  if (m.state < lcmt_fused_target::STATE_ACQUIRED || m.state > lcmt_fused_target::STATE_LOST)
+    return false;
+  if (!allFinite(m.position_m, 3) || !isUnitQuaternion(m.orientation_wxyz)) return false;
+  if (!allFinite(m.velocity_mps, 3) || !allFinite(m.angular_velocity_radps, 3)) return false;
+  if (!allFinite(m.covariance, 144) || !allFinite(m.pose_covariance, 36)) return false;
+  // A variance is never negative; a corrupted sign bit on the diagonal shows here.
+  for (int i = 0; i < 12; ++i) {
+    if (m.covariance[i * 12 + i] < 0) return false;
+  }
+  if (!std::isfinite(m.acceleration_noise) || m.acceleration_noise <= 0) return false;
+  if (!std::isfinite(m.angular_acceleration_noise) || m.angular_acceleration_noise <= 0)
+    return false;
+  if (m.acquire_measurements < 1 || m.coast_after_us <= 0 || m.lost_after_us <= m.coast_after_us)
+    return false;
+  if (m.accepted_count < 0) return false;
+  if (m.num_cameras < 0 || m.num_cameras > lcmt_fused_target::MAX_CAMERAS) return false;
+  for (int k = 0; k < lcmt_fused_target::MAX_CAMERAS; ++k) {
+    if (m.camera_ids[k] < 0 || (k >= m.num_cameras && m.camera_ids[k] != 0)) return false;
+  }
+  return true;
+}
+
+bool isValidFusionStatus(const lcmt_fusion_status& m) {
+  if (m.sequence < 0 || m.interval_us < 0) return false;
+  if (m.num_cameras < 0 || m.num_cameras > lcmt_fusion_status::MAX_CAMERAS) return false;
+  for (int i = 0; i < m.num_cameras; ++i) {
+    if (!isBoolean(m.alive[i]) || !isBoolean(m.clock_valid[i])) return false;
+    if (m.camera_state[i] < 0 || m.camera_state[i] > lcmt_status::STATE_ERROR) return false;
+    if (m.since_last_message_us[i] < -1) return false;
+    if (!std::isfinite(m.pose_rate_hz[i]) || m.pose_rate_hz[i] < 0) return false;
+    if (!std::isfinite(m.clock_offset_us[i]) || !std::isfinite(m.clock_drift_ppm[i])) return false;
+    if (!std::isfinite(m.clock_uncertainty_us[i]) || m.clock_uncertainty_us[i] < 0) return false;
+    if (m.clock_steps[i] < 0 || m.realtime_steps[i] < 0 || m.latency_count[i] < 0) return false;
+    if (!std::isfinite(m.latency_mean_us[i])) return false;
+    for (const int64_t n :
+         {m.measurements_accepted[i], m.measurements_rejected[i], m.measurements_out_of_sequence[i],
+          m.measurements_too_late[i], m.measurements_invalid[i], m.measurements_no_clock[i]}) {
+      if (n < 0) return false;
+    }
+  }
+  if (m.num_targets < 0 || m.num_targets > lcmt_fusion_status::MAX_TARGETS) return false;
+  for (int i = 0; i < m.num_targets; ++i) {
+    if (m.target_id[i] < 0) return false;
+    if (m.target_state[i] < lcmt_fusion_status::TARGET_ACQUIRED ||
+        m.target_state[i] > lcmt_fusion_status::TARGET_LOST)
+      return false;
+    if (m.target_num_cameras[i] < 0 || m.target_num_cameras[i] > lcmt_fusion_status::MAX_CAMERAS)
+      return false;
+  }
+  return m.malformed_messages >= 0 && m.unknown_camera_messages >= 0 &&
+         m.target_overflow_messages >= 0 && m.publish_failures >= 0;
+}
+
 }  // namespace
 
 int decode(const uint8_t* data, std::size_t size, lcmt_pose* out) {
@@ -110,6 +166,18 @@ int decode(const uint8_t* data, std::size_t size, lcmt_truth* out) {
   const int rc = decodeChecked(data, size, out);
   if (rc < 0) return rc;
   return isValidTruth(*out) ? 0 : -EDOM;
+}
+
+int decode(const uint8_t* data, std::size_t size, lcmt_fused_target* out) {
+  const int rc = decodeChecked(data, size, out);
+  if (rc < 0) return rc;
+  return isValidFusedTarget(*out) ? 0 : -EDOM;
+}
+
+int decode(const uint8_t* data, std::size_t size, lcmt_fusion_status* out) {
+  const int rc = decodeChecked(data, size, out);
+  if (rc < 0) return rc;
+  return isValidFusionStatus(*out) ? 0 : -EDOM;
 }
 
 }  // namespace edgetrack

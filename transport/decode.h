@@ -5,6 +5,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "edgetrack/lcmt_fused_target.hpp"
+#include "edgetrack/lcmt_fusion_status.hpp"
 #include "edgetrack/lcmt_pose.hpp"
 #include "edgetrack/lcmt_status.hpp"
 #include "edgetrack/lcmt_truth.hpp"
@@ -25,5 +27,7 @@ namespace edgetrack {
 int decode(const uint8_t* data, std::size_t size, lcmt_pose* out);
 int decode(const uint8_t* data, std::size_t size, lcmt_status* out);
 int decode(const uint8_t* data, std::size_t size, lcmt_truth* out);
+int decode(const uint8_t* data, std::size_t size, lcmt_fused_target* out);
+int decode(const uint8_t* data, std::size_t size, lcmt_fusion_status* out);
 
 }  // namespace edgetrack

@@ -73,7 +73,7 @@ std::unique_ptr<spdlog::formatter> makeDaemonFormatter(bool journal) {
 
 LoggingGuard::~LoggingGuard() { spdlog::shutdown(); }
 
-std::unique_ptr<LoggingGuard> setUpDaemonLogging(bool journal) {
+std::unique_ptr<LoggingGuard> setUpDaemonLogging(bool journal, const char* name) {
   spdlog::init_thread_pool(8192, 1);
   spdlog::sink_ptr sink;
   if (journal) {
@@ -83,7 +83,7 @@ std::unique_ptr<LoggingGuard> setUpDaemonLogging(bool journal) {
   }
   sink->set_formatter(makeDaemonFormatter(journal));
   auto logger = std::make_shared<spdlog::async_logger>(
-      "edgetrackd", sink, spdlog::thread_pool(), spdlog::async_overflow_policy::overrun_oldest);
+      name, sink, spdlog::thread_pool(), spdlog::async_overflow_policy::overrun_oldest);
   // Errors are rare and matter most when the daemon is about to exit: write them at once.
   logger->flush_on(spdlog::level::err);
   spdlog::set_default_logger(logger);

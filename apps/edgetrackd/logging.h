@@ -24,16 +24,16 @@ int syslogPriority(spdlog::level::level_enum level);
 /// on a terminal) otherwise.
 std::unique_ptr<spdlog::formatter> makeDaemonFormatter(bool journal);
 
-/// Installs the default logger "edgetrackd": asynchronous, with one background thread writing to
-/// stderr. The frame loop only enqueues; when the queue (8192 lines) is full the oldest line is
-/// overwritten, so a stalled journald can never block the frame loop. Keep the returned guard
-/// alive for the program's life: its destructor flushes and stops the writer thread.
+/// Installs the default logger, named @p name (the program's): asynchronous, with one background
+/// thread writing to stderr. The frame loop only enqueues; when the queue (8192 lines) is full the
+/// oldest line is overwritten, so a stalled journald can never block the frame loop. Keep the
+/// returned guard alive for the program's life: its destructor flushes and stops the writer thread.
 struct LoggingGuard {
   LoggingGuard() = default;
   LoggingGuard(const LoggingGuard&) = delete;
   LoggingGuard& operator=(const LoggingGuard&) = delete;
   ~LoggingGuard();
 };
-std::unique_ptr<LoggingGuard> setUpDaemonLogging(bool journal);
+std::unique_ptr<LoggingGuard> setUpDaemonLogging(bool journal, const char* name);
 
 }  // namespace edgetrack

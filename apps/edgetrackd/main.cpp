@@ -1,9 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // edgetrackd: the daemon. Camera frames in, 6-DoF target poses out over LCM.
-#include <poll.h>
 #include <signal.h>
-#include <sys/signalfd.h>
-#include <unistd.h>
 
 #include <array>
 #include <cerrno>
@@ -26,6 +23,7 @@
 #include "apps/edgetrackd/notifier.h"
 #include "apps/edgetrackd/realtime.h"
 #include "apps/edgetrackd/session.h"
+#include "apps/edgetrackd/signal_fd.h"
 #include "apps/edgetrackd/watchdog.h"
 #include "common/clock.h"
 
@@ -38,65 +36,6 @@ struct Options {
   // Test-only (hidden from --help): after this many frames the loop stops iterating, as a hung
   // pipeline would, but still answers SIGTERM, so a test can watch the watchdog pings stop.
   uint64_t testStallAfterFrames = 0;
-};
-
-// Owns the signalfd; signals stay blocked for the process's life.
-class SignalFd {
- public:
-  // Blocks SIGINT, SIGTERM and SIGHUP and reads them from a signalfd, so that shutdown and reload
-  // are events the frame loop looks at rather than asynchronous handlers racing it. SIGUSR1,
-  // SIGUSR2 and SIGALRM go there too: their default action would end the daemon, and a stray
-  // `kill -USR1` (log rotation scripts send it) must not stop the poses.
-  static int open(SignalFd* out) {
-    sigset_t mask;
-    sigemptyset(&mask);
-    for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGUSR1, SIGUSR2, SIGALRM})
-      sigaddset(&mask, sig);
-    if (pthread_sigmask(SIG_BLOCK, &mask, nullptr) != 0) return -errno;
-    const int fd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
-    if (fd < 0) return -errno;
-    out->fd_ = fd;
-    return 0;
-  }
-  SignalFd() = default;
-  SignalFd(const SignalFd&) = delete;
-  SignalFd& operator=(const SignalFd&) = delete;
-  ~SignalFd() {
-    if (fd_ >= 0) close(fd_);
-  }
-  int fd() const { return fd_; }
-
-  // The signal number if one is pending, else 0.
-  int pending() const {
-    signalfd_siginfo info{};
-    const ssize_t n = read(fd_, &info, sizeof(info));
-    return n == static_cast<ssize_t>(sizeof(info)) ? static_cast<int>(info.ssi_signo) : 0;
-  }
-
-  // Blocks until a signal that stops or reloads arrives and returns it.
-  int wait() {
-    for (;;) {
-      pollfd p{fd_, POLLIN, 0};
-      if (poll(&p, 1, -1) < 0 && errno != EINTR) return 0;
-      if (const int sig = pending(); sig != 0 && !ignored(sig)) return sig;
-    }
-  }
-
-  // True for the signals the daemon takes no action on; the first of each kind is logged.
-  bool ignored(int sig) {
-    if (sig != SIGUSR1 && sig != SIGUSR2 && sig != SIGALRM) return false;
-    const uint32_t bit = 1u << static_cast<unsigned>(sig);
-    if ((loggedIgnored_ & bit) == 0) {
-      spdlog::warn("received {}: ignored (SIGTERM or SIGINT stops, SIGHUP reloads)",
-                   strsignal(sig));
-      loggedIgnored_ |= bit;
-    }
-    return true;
-  }
-
- private:
-  int fd_ = -1;
-  uint32_t loggedIgnored_ = 0;  // a bit per signal number already logged
 };
 
 void setLogLevel(const Options& options, const DaemonConfig& config) {
@@ -331,7 +270,7 @@ int main(int argc, char** argv) {
 
   // --check-config runs with the signals' default actions, so Ctrl-C still interrupts it.
   if (!checkPath.empty()) {
-    const auto logging = setUpDaemonLogging(stderrIsJournal());
+    const auto logging = setUpDaemonLogging(stderrIsJournal(), "edgetrackd");
     std::string error;
     const auto config = loadConfig(checkPath, &error);
     if (!config) return refuseConfig(error);
@@ -344,7 +283,7 @@ int main(int argc, char** argv) {
   // mask, so SIGTERM and SIGHUP reach only the signalfd.
   SignalFd signals;
   const int signalRc = SignalFd::open(&signals);
-  const auto logging = setUpDaemonLogging(stderrIsJournal());
+  const auto logging = setUpDaemonLogging(stderrIsJournal(), "edgetrackd");
   if (signalRc < 0) {
     spdlog::error("cannot set up signal handling: {}", std::strerror(-signalRc));
     return kExitRuntime;

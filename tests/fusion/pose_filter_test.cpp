@@ -453,6 +453,30 @@ TEST(PoseFilterTest, PredictAtTheStateTimeIsTheState) {
   EXPECT_NE(copy.pose.positionM, p.pose.positionM);
 }
 
+TEST(PoseFilterTest, PropagatedStatePredictsWhatTheStateDoes) {
+  const auto ms = measurements(circling, 0.5, true, true, 95);
+  PoseFilter dut;
+  for (const auto& m : ms) dut.addMeasurement(m);
+  const FilterState& s = dut.state();
+  const int64_t later = s.timeUtime + 40'000;
+  const FilterState moved = propagateState(s, PoseFilterOptions{}, later);
+  EXPECT_EQ(moved.timeUtime, later);
+  EXPECT_EQ(moved.lastAcceptedUtime, s.lastAcceptedUtime);
+  EXPECT_EQ(moved.acceptedCount, s.acceptedCount);
+  // Its pose and pose covariance are the prediction's, and predicting from it at its own time
+  // gives it back.
+  const PosePrediction p = dut.predict(later);
+  EXPECT_LT((moved.positionM - p.pose.positionM).norm(), 1e-12);
+  EXPECT_LT(rotationAngleBetween(moved.orientation, p.pose.orientation), 1e-12);
+  EXPECT_LT((moved.covariance.topLeftCorner<3, 3>() - p.covariance.topLeftCorner<3, 3>()).norm(),
+            1e-15);
+  EXPECT_LT((moved.covariance.block<3, 3>(6, 6) - p.covariance.bottomRightCorner<3, 3>()).norm(),
+            1e-15);
+  // The velocity blocks grew too (the filter's own propagation, not only the pose rows).
+  EXPECT_GT(moved.covariance(3, 3), s.covariance(3, 3));
+  EXPECT_FALSE(propagateState(FilterState{}, PoseFilterOptions{}, later).started);
+}
+
 TEST(PoseFilterTest, InvalidMeasurementsAreRefusedAndCounted) {
   const auto ms = measurements(circling, 0.2, true, false, 101);
   PoseFilter dut;

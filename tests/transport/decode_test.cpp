@@ -160,6 +160,57 @@ TEST(DecodeTest, TruthFieldContractsAreChecked) {
   }
 }
 
+TEST(DecodeTest, FusedTargetDecodesAndItsFieldContractsAreChecked) {
+  lcmt_fused_target good{};
+  ASSERT_EQ(decodeVector(encodeToVector(test::sampleFusedTarget()), &good), 0);
+  test::expectSame(good, test::sampleFusedTarget());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<lcmt_fused_target> bad(11, test::sampleFusedTarget());
+  bad[0].state = 0;
+  bad[1].state = lcmt_fused_target::STATE_LOST + 1;
+  bad[2].orientation_wxyz[0] = 2.0;
+  bad[3].velocity_mps[1] = nan;
+  bad[4].covariance[13] = -1e-3;  // a negative variance on the diagonal
+  bad[5].pose_covariance[3] = nan;
+  bad[6].acceleration_noise = 0;
+  bad[7].lost_after_us = bad[7].coast_after_us;
+  bad[8].num_cameras = lcmt_fused_target::MAX_CAMERAS + 1;
+  bad[9].camera_ids[5] = 3;  // past num_cameras
+  bad[10].acquire_measurements = 0;
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    lcmt_fused_target out{};
+    EXPECT_EQ(decodeVector(encodeToVector(bad[i]), &out), -EDOM) << "case " << i;
+  }
+}
+
+TEST(DecodeTest, FusionStatusDecodesAndItsFieldContractsAreChecked) {
+  lcmt_fusion_status good{};
+  ASSERT_EQ(decodeVector(encodeToVector(test::sampleFusionStatus()), &good), 0);
+  test::expectSame(good, test::sampleFusionStatus());
+  std::vector<lcmt_fusion_status> bad(8, test::sampleFusionStatus());
+  bad[0].num_cameras = lcmt_fusion_status::MAX_CAMERAS + 1;
+  bad[1].alive[1] = 2;
+  bad[2].clock_uncertainty_us[0] = -1;
+  bad[3].measurements_rejected[1] = -1;
+  bad[4].num_targets = lcmt_fusion_status::MAX_TARGETS + 1;
+  bad[5].target_state[2] = 0;
+  bad[6].malformed_messages = -1;
+  bad[7].since_last_message_us[0] = -2;
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    lcmt_fusion_status out{};
+    EXPECT_EQ(decodeVector(encodeToVector(bad[i]), &out), -EDOM) << "case " << i;
+  }
+}
+
+TEST(DecodeTest, FusionTypesAreNotTakenForEachOther) {
+  lcmt_fused_target target{};
+  lcmt_fusion_status status{};
+  lcmt_pose pose{};
+  EXPECT_LT(decodeVector(encodeToVector(test::sampleFusionStatus()), &target), 0);
+  EXPECT_LT(decodeVector(encodeToVector(test::sampleFusedTarget()), &status), 0);
+  EXPECT_LT(decodeVector(encodeToVector(test::sampleFusedTarget()), &pose), 0);
+}
+
 template <typename Message>
 void expectRandomCorruptionNeverCrashes(const Message& msg) {
   // Random payload bytes behind a valid fingerprint: decode must return 0 or -EDOM, never crash.

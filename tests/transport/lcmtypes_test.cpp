@@ -25,17 +25,32 @@ static_assert(lcmt_pose::KIND_TAG_BUNDLE == static_cast<int>(TargetKind::kTagBun
 static_assert(lcmt_status::MAX_TARGETS == kMaxTargets);
 static_assert(sizeof(lcmt_status{}.target_id) / sizeof(int32_t) == kMaxTargets);
 static_assert(sizeof(lcmt_status{}.target_found_rate) / sizeof(double) == kMaxTargets);
+// The fused target's states are the fusion status's target states, value for value.
+static_assert(lcmt_fused_target::STATE_ACQUIRED == lcmt_fusion_status::TARGET_ACQUIRED);
+static_assert(lcmt_fused_target::STATE_TRACKING == lcmt_fusion_status::TARGET_TRACKING);
+static_assert(lcmt_fused_target::STATE_COASTING == lcmt_fusion_status::TARGET_COASTING);
+static_assert(lcmt_fused_target::STATE_LOST == lcmt_fusion_status::TARGET_LOST);
+static_assert(sizeof(lcmt_fused_target{}.camera_ids) / sizeof(int32_t) ==
+              lcmt_fused_target::MAX_CAMERAS);
+static_assert(sizeof(lcmt_fusion_status{}.camera_id) / sizeof(int32_t) ==
+              lcmt_fusion_status::MAX_CAMERAS);
+static_assert(sizeof(lcmt_fusion_status{}.target_id) / sizeof(int32_t) ==
+              lcmt_fusion_status::MAX_TARGETS);
 
 TEST(LcmTypesTest, EncodedSizeIsIndependentOfContent) {
   EXPECT_EQ(lcmt_pose{}.getEncodedSize(), test::samplePose().getEncodedSize());
   EXPECT_EQ(lcmt_status{}.getEncodedSize(), test::sampleStatus().getEncodedSize());
   EXPECT_EQ(lcmt_truth{}.getEncodedSize(), test::sampleTruth().getEncodedSize());
+  EXPECT_EQ(lcmt_fused_target{}.getEncodedSize(), test::sampleFusedTarget().getEncodedSize());
+  EXPECT_EQ(lcmt_fusion_status{}.getEncodedSize(), test::sampleFusionStatus().getEncodedSize());
 }
 
 TEST(LcmTypesTest, FingerprintsDiffer) {
-  EXPECT_NE(lcmt_pose::getHash(), lcmt_status::getHash());
-  EXPECT_NE(lcmt_pose::getHash(), lcmt_truth::getHash());
-  EXPECT_NE(lcmt_status::getHash(), lcmt_truth::getHash());
+  const int64_t hashes[] = {lcmt_pose::getHash(), lcmt_status::getHash(), lcmt_truth::getHash(),
+                            lcmt_fused_target::getHash(), lcmt_fusion_status::getHash()};
+  for (std::size_t i = 0; i < std::size(hashes); ++i) {
+    for (std::size_t j = 0; j < i; ++j) EXPECT_NE(hashes[i], hashes[j]) << i << " " << j;
+  }
 }
 
 template <typename Message>
@@ -50,6 +65,8 @@ void expectRoundTrip(const Message& in) {
 TEST(LcmTypesTest, PoseRoundTrip) { expectRoundTrip(test::samplePose()); }
 TEST(LcmTypesTest, StatusRoundTrip) { expectRoundTrip(test::sampleStatus()); }
 TEST(LcmTypesTest, TruthRoundTrip) { expectRoundTrip(test::sampleTruth()); }
+TEST(LcmTypesTest, FusedTargetRoundTrip) { expectRoundTrip(test::sampleFusedTarget()); }
+TEST(LcmTypesTest, FusionStatusRoundTrip) { expectRoundTrip(test::sampleFusionStatus()); }
 
 TEST(LcmTypesTest, StatusWithAllTargetsRoundTrip) {
   lcmt_status msg = test::sampleStatus();
