@@ -423,7 +423,7 @@ void FusionCore::publishStatus(int64_t masterUtime, int64_t wallUtime) {
   }
 }
 
-void FusionCore::updateAliveness(int64_t masterUtime, int64_t wallUtime) {
+bool FusionCore::updateAliveness(int64_t masterUtime) {
   bool changed = false;
   for (std::size_t i = 0; i < cameras_.size(); ++i) {
     const bool alive = cameraAlive(static_cast<int>(i), masterUtime);
@@ -432,8 +432,7 @@ void FusionCore::updateAliveness(int64_t masterUtime, int64_t wallUtime) {
       changed = true;
     }
   }
-  // A camera going dead (or coming back) is news for the master now, not at the next period.
-  if (changed) publishStatus(masterUtime, wallUtime);
+  return changed;
 }
 
 void FusionCore::tick(int64_t masterUtime, int64_t wallUtime) {
@@ -443,7 +442,8 @@ void FusionCore::tick(int64_t masterUtime, int64_t wallUtime) {
     nextStatusUtime_ = masterUtime;
     nextPredictedUtime_ = masterUtime;
   }
-  updateAliveness(masterUtime, wallUtime);
+  // A camera going dead (or coming back) is news for the master now, not at the next period.
+  const bool aliveChanged = updateAliveness(masterUtime);
   for (int i = 0; i < targetCount_; ++i) {
     Target& t = targets_[static_cast<std::size_t>(i)];
     const FilterState& s = t.filter.state();
@@ -470,8 +470,9 @@ void FusionCore::tick(int64_t masterUtime, int64_t wallUtime) {
     // Behind by more than a period (a stalled loop): skip, never burst.
     if (nextPredictedUtime_ <= masterUtime) nextPredictedUtime_ = masterUtime + predictedPeriodUs_;
   }
-  if (masterUtime >= nextStatusUtime_) {
-    publishStatus(masterUtime, wallUtime);
+  const bool due = masterUtime >= nextStatusUtime_;
+  if (due || aliveChanged) publishStatus(masterUtime, wallUtime);
+  if (due) {
     nextStatusUtime_ += statusPeriodUs_;
     if (nextStatusUtime_ <= masterUtime) nextStatusUtime_ = masterUtime + statusPeriodUs_;
   }

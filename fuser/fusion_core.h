@@ -102,7 +102,7 @@ class FusionCore {
   void fillFused(const Target& t, const FilterState& s, int64_t masterUtime, int32_t flags);
   void publishFused(const std::string& channel, std::vector<uint8_t>& buffer);
   void publishStatus(int64_t masterUtime, int64_t wallUtime);
-  void updateAliveness(int64_t masterUtime, int64_t wallUtime);
+  bool updateAliveness(int64_t masterUtime);  // true if a camera went dead or came back
 
   FuserConfig config_;
   MessageBus& bus_;
