@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// edgetrack log2csv: turns an lcm-logger log into a CSV of the poses on one channel.
+// edgetrack log2csv: turns an lcm-logger log into a CSV of the messages on one channel.
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -12,7 +13,10 @@
 
 #include "apps/common/exit_codes.h"
 #include "apps/edgetrack/commands.h"
+#include "edgetrack/lcmt_fused_target.hpp"
+#include "edgetrack/lcmt_fusion_status.hpp"
 #include "edgetrack/lcmt_pose.hpp"
+#include "edgetrack/lcmt_truth.hpp"
 #include "transport/decode.h"
 
 namespace edgetrack {
@@ -25,7 +29,7 @@ struct Log2CsvOptions {
 };
 
 // Full precision (%.17g) so a CSV value parses back to the very double that was published.
-constexpr const char* kHeader =
+constexpr const char* kPoseHeader =
     "log_utime,channel,sequence,exposure_utime,available_utime,publish_utime,publish_wall_utime,"
     "camera_id,target_id,target_kind,x_m,y_m,z_m,qw,qx,qy,qz,reprojection_error_px,corner_count,"
     "flags,processing_us,covariance_valid,ambiguity,tag_ids\n";
@@ -44,6 +48,118 @@ void writeRow(std::FILE* out, int64_t logUtime, const std::string& channel, cons
     std::fprintf(out, k == 0 ? "%d" : ";%d", m.tag_ids[k]);
   }
   std::fputc('\n', out);
+}
+
+constexpr const char* kTruthHeader =
+    "log_utime,channel,sequence,exposure_utime,camera_id,target_id,x_m,y_m,z_m,qw,qx,qy,qz\n";
+
+void writeRow(std::FILE* out, int64_t logUtime, const std::string& channel, const lcmt_truth& m) {
+  fmt::print(out, "{},{},{},{},{},{},", logUtime, channel, m.sequence, m.exposure_utime,
+             m.camera_id, m.target_id);
+  std::fprintf(out, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", m.position_m[0], m.position_m[1],
+               m.position_m[2], m.orientation_wxyz[0], m.orientation_wxyz[1], m.orientation_wxyz[2],
+               m.orientation_wxyz[3]);
+}
+
+// The 12x12 covariance stays out (it is 144 columns); the pose's standard deviations go in.
+constexpr const char* kFusedHeader =
+    "log_utime,channel,sequence,target_id,state,flags,utime,publish_utime,measurement_utime,"
+    "measurement_camera_id,x_m,y_m,z_m,qw,qx,qy,qz,vx_mps,vy_mps,vz_mps,wx_radps,wy_radps,"
+    "wz_radps,sigma_x_m,sigma_y_m,sigma_z_m,sigma_rx_rad,sigma_ry_rad,sigma_rz_rad,"
+    "last_accepted_utime,accepted_count,camera_ids\n";
+
+void writeRow(std::FILE* out, int64_t logUtime, const std::string& channel,
+              const lcmt_fused_target& m) {
+  fmt::print(out, "{},{},{},{},{},{},{},{},{},{},", logUtime, channel, m.sequence, m.target_id,
+             static_cast<int>(m.state), m.flags, m.utime, m.publish_utime, m.measurement_utime,
+             m.measurement_camera_id);
+  const double* v[] = {m.position_m, m.orientation_wxyz, m.velocity_mps, m.angular_velocity_radps};
+  const int n[] = {3, 4, 3, 3};
+  for (int a = 0; a < 4; ++a) {
+    for (int i = 0; i < n[a]; ++i) std::fprintf(out, "%.17g,", v[a][i]);
+  }
+  for (int i = 0; i < 6; ++i) std::fprintf(out, "%.17g,", std::sqrt(m.pose_covariance[i * 7]));
+  fmt::print(out, "{},{},", m.last_accepted_utime, m.accepted_count);
+  for (int k = 0; k < m.num_cameras && k < lcmt_fused_target::MAX_CAMERAS; ++k) {
+    std::fprintf(out, k == 0 ? "%d" : ";%d", m.camera_ids[k]);
+  }
+  std::fputc('\n', out);
+}
+
+// One row per camera of each status (the targets' entries are in lcm-spy and the monitor).
+constexpr const char* kFusionStatusHeader =
+    "log_utime,channel,sequence,utime,wall_utime,interval_us,camera_id,alive,camera_state,"
+    "since_last_message_us,pose_rate_hz,clock_valid,clock_offset_us,clock_uncertainty_us,"
+    "clock_drift_ppm,clock_steps,realtime_steps,latency_count,latency_mean_us,latency_max_us,"
+    "accepted,rejected,out_of_sequence,too_late,invalid,no_clock,num_targets,malformed_messages\n";
+
+void writeRow(std::FILE* out, int64_t logUtime, const std::string& channel,
+              const lcmt_fusion_status& m) {
+  for (int i = 0; i < m.num_cameras && i < lcmt_fusion_status::MAX_CAMERAS; ++i) {
+    fmt::print(out, "{},{},{},{},{},{},{},{},{},{},", logUtime, channel, m.sequence, m.utime,
+               m.wall_utime, m.interval_us, m.camera_id[i], static_cast<int>(m.alive[i]),
+               static_cast<int>(m.camera_state[i]), m.since_last_message_us[i]);
+    std::fprintf(out, "%.17g,%d,%.17g,%.17g,%.17g,", m.pose_rate_hz[i], m.clock_valid[i],
+                 m.clock_offset_us[i], m.clock_uncertainty_us[i], m.clock_drift_ppm[i]);
+    fmt::print(out, "{},{},{},", m.clock_steps[i], m.realtime_steps[i], m.latency_count[i]);
+    std::fprintf(out, "%.17g,", m.latency_mean_us[i]);
+    fmt::print(out, "{},{},{},{},{},{},{},{},{}\n", m.latency_max_us[i], m.measurements_accepted[i],
+               m.measurements_rejected[i], m.measurements_out_of_sequence[i],
+               m.measurements_too_late[i], m.measurements_invalid[i], m.measurements_no_clock[i],
+               m.num_targets, m.malformed_messages);
+  }
+}
+
+// The message types log2csv writes, told apart by their fingerprint (the first 8 bytes).
+enum class LogType { kUnknown, kPose, kTruth, kFusedTarget, kFusionStatus };
+
+LogType typeOf(const uint8_t* data, std::size_t size) {
+  if (size < 8) return LogType::kUnknown;
+  uint64_t hash = 0;
+  for (int i = 0; i < 8; ++i) hash = (hash << 8) | data[i];
+  const auto h = static_cast<int64_t>(hash);
+  if (h == lcmt_pose::getHash()) return LogType::kPose;
+  if (h == lcmt_truth::getHash()) return LogType::kTruth;
+  if (h == lcmt_fused_target::getHash()) return LogType::kFusedTarget;
+  if (h == lcmt_fusion_status::getHash()) return LogType::kFusionStatus;
+  return LogType::kUnknown;
+}
+
+const char* typeName(LogType t) {
+  switch (t) {
+    case LogType::kPose:
+      return "lcmt_pose";
+    case LogType::kTruth:
+      return "lcmt_truth";
+    case LogType::kFusedTarget:
+      return "lcmt_fused_target";
+    case LogType::kFusionStatus:
+      return "lcmt_fusion_status";
+    case LogType::kUnknown:
+      break;
+  }
+  return "an edgetrack type";
+}
+
+const char* headerOf(LogType t) {
+  switch (t) {
+    case LogType::kTruth:
+      return kTruthHeader;
+    case LogType::kFusedTarget:
+      return kFusedHeader;
+    case LogType::kFusionStatus:
+      return kFusionStatusHeader;
+    default:
+      return kPoseHeader;
+  }
+}
+
+template <typename Message>
+int decodeAndWrite(std::FILE* out, const lcm::LogEvent& e) {
+  Message m{};
+  const int rc = decode(static_cast<const uint8_t*>(e.data), static_cast<size_t>(e.datalen), &m);
+  if (rc == 0) writeRow(out, e.timestamp, e.channel, m);
+  return rc;
 }
 
 struct FileCloser {
@@ -76,27 +192,47 @@ int run(const Log2CsvOptions& o) {
     }
     out = owned.get();
   }
-  std::fputs(kHeader, out);
-  uint64_t events = 0, poses = 0, malformed = 0;
-  lcmt_pose m{};
+  // The channel's type is its first message's; a header for lcmt_pose if it has none.
+  uint64_t events = 0, rows = 0, malformed = 0;
+  LogType type = LogType::kUnknown;
   while (const lcm::LogEvent* e = log.readNextEvent()) {
     ++events;
     if (e->channel != o.channel) continue;
-    const int rc =
-        decode(static_cast<const uint8_t*>(e->data), static_cast<size_t>(e->datalen), &m);
+    const auto* data = static_cast<const uint8_t*>(e->data);
+    const auto length = static_cast<std::size_t>(e->datalen);
+    if (type == LogType::kUnknown) {
+      type = typeOf(data, length);
+      if (type != LogType::kUnknown) std::fputs(headerOf(type), out);
+    }
+    int rc = -EBADMSG;
+    switch (type) {
+      case LogType::kPose:
+        rc = decodeAndWrite<lcmt_pose>(out, *e);
+        break;
+      case LogType::kTruth:
+        rc = decodeAndWrite<lcmt_truth>(out, *e);
+        break;
+      case LogType::kFusedTarget:
+        rc = decodeAndWrite<lcmt_fused_target>(out, *e);
+        break;
+      case LogType::kFusionStatus:
+        rc = decodeAndWrite<lcmt_fusion_status>(out, *e);
+        break;
+      case LogType::kUnknown:
+        break;
+    }
     if (rc < 0) {
       // Rate-limited: the first few are named, the rest counted.
       if (++malformed <= 5) {
-        std::fprintf(stderr,
-                     "edgetrack log2csv: %s: event %lld on %s is not a valid lcmt_pose: %s\n",
+        std::fprintf(stderr, "edgetrack log2csv: %s: event %lld on %s is not a valid %s: %s\n",
                      o.logPath.c_str(), static_cast<long long>(e->eventnum), e->channel.c_str(),
-                     std::strerror(-rc));
+                     typeName(type), std::strerror(-rc));
       }
       continue;
     }
-    ++poses;
-    writeRow(out, e->timestamp, e->channel, m);
+    ++rows;
   }
+  if (type == LogType::kUnknown) std::fputs(kPoseHeader, out);
   if (std::ferror(out) != 0) {
     std::fprintf(stderr, "edgetrack log2csv: write error\n");
     return kExitRuntime;
@@ -106,9 +242,10 @@ int run(const Log2CsvOptions& o) {
                  o.logPath.c_str());
     return kExitDataError;
   }
-  std::fprintf(stderr, "edgetrack log2csv: %llu events, %llu poses on %s, %llu malformed\n",
-               static_cast<unsigned long long>(events), static_cast<unsigned long long>(poses),
-               o.channel.c_str(), static_cast<unsigned long long>(malformed));
+  std::fprintf(stderr, "edgetrack log2csv: %llu events, %llu %s messages on %s, %llu malformed\n",
+               static_cast<unsigned long long>(events), static_cast<unsigned long long>(rows),
+               type == LogType::kUnknown ? "lcmt_pose" : typeName(type), o.channel.c_str(),
+               static_cast<unsigned long long>(malformed));
   return malformed > 0 ? kExitDataError : kExitOk;
 }
 
@@ -118,10 +255,13 @@ CommandRunner addLog2CsvCommand(CLI::App& app) {
   auto opts = std::make_shared<Log2CsvOptions>();
   CLI::App* sub = app.add_subcommand(
       "log2csv",
-      "write the poses in an lcm-logger log as CSV (one row per lcmt_pose, full precision)");
+      "write one channel of an lcm-logger log as CSV, full precision: a row per lcmt_pose, "
+      "lcmt_truth or lcmt_fused_target, a row per camera of each lcmt_fusion_status");
   sub->add_option("log", opts->logPath, "the log file lcm-logger wrote")->required();
   sub->add_option("-o,--output", opts->outPath, "CSV file to write (default: stdout)");
-  sub->add_option("--channel", opts->channel, "the pose channel")->capture_default_str();
+  sub->add_option("--channel", opts->channel,
+                  "the channel (its type is recognised by the messages' fingerprint)")
+      ->capture_default_str();
   return [opts] { return run(*opts); };
 }
 

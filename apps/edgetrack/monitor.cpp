@@ -21,6 +21,8 @@
 #include "apps/edgetrack/commands.h"
 #include "common/clock.h"
 #include "common/pose.h"
+#include "edgetrack/lcmt_fused_target.hpp"
+#include "edgetrack/lcmt_fusion_status.hpp"
 #include "edgetrack/lcmt_pose.hpp"
 #include "edgetrack/lcmt_status.hpp"
 #include "edgetrack/lcmt_truth.hpp"
@@ -44,6 +46,9 @@ struct MonitorOptions {
   std::string poseChannel = "EDGETRACK_POSE";
   std::string statusChannel = "EDGETRACK_STATUS";
   std::string truthChannel = "EDGETRACK_TRUTH";
+  // edgetrack-fuser's outputs ([output] of config/fuser.toml).
+  std::string fusedChannel = "EDGETRACK_FUSED";
+  std::string fusionStatusChannel = "EDGETRACK_FUSION_STATUS";
   long count = 0;       // stop after this many poses; 0 = run until interrupted
   double timeoutS = 0;  // give up after this long; 0 = never
   bool json = false;
@@ -111,13 +116,16 @@ class Monitor {
     };
     if (sub(o_.poseChannel, &Monitor::onPose) < 0 ||
         sub(o_.statusChannel, &Monitor::onStatus) < 0 ||
-        sub(o_.truthChannel, &Monitor::onTruth) < 0) {
+        sub(o_.truthChannel, &Monitor::onTruth) < 0 ||
+        sub(o_.fusedChannel, &Monitor::onFused) < 0 ||
+        sub(o_.fusionStatusChannel, &Monitor::onFusionStatus) < 0) {
       std::fprintf(stderr, "edgetrack monitor: cannot subscribe\n");
       return kExitRuntime;
     }
     if (!o_.json && !o_.quiet) {
-      std::printf("listening on %s (%s): %s %s %s\n", o_.url.c_str(), urlSource.c_str(),
-                  o_.poseChannel.c_str(), o_.statusChannel.c_str(), o_.truthChannel.c_str());
+      std::printf("listening on %s (%s): %s %s %s %s %s\n", o_.url.c_str(), urlSource.c_str(),
+                  o_.poseChannel.c_str(), o_.statusChannel.c_str(), o_.truthChannel.c_str(),
+                  o_.fusedChannel.c_str(), o_.fusionStatusChannel.c_str());
       std::fflush(stdout);
     }
     signal(SIGINT, onSignal);
@@ -247,6 +255,134 @@ class Monitor {
     std::fflush(stdout);
   }
 
+  static const char* fusedStateName(int8_t state) {
+    switch (state) {
+      case lcmt_fused_target::STATE_ACQUIRED:
+        return "ACQUIRED";
+      case lcmt_fused_target::STATE_TRACKING:
+        return "TRACKING";
+      case lcmt_fused_target::STATE_COASTING:
+        return "COASTING";
+      case lcmt_fused_target::STATE_LOST:
+        return "LOST";
+      default:
+        return "INVALID";
+    }
+  }
+
+  // edgetrack-fuser's world-frame state of a target (every update, and its state changes).
+  void onFused(const uint8_t* data, std::size_t size) {
+    lcmt_fused_target f{};
+    if (decode(data, size, &f) < 0) {
+      ++malformed_;
+      return;
+    }
+    ++fused_;
+    lastStatusUtime_ = monotonicUtime();
+    if (o_.quiet) return;
+    std::vector<int32_t> cameras(f.camera_ids,
+                                 f.camera_ids + std::clamp<int>(f.num_cameras, 0, 16));
+    if (o_.json) {
+      printJson({{"type", "fused"},
+                 {"sequence", f.sequence},
+                 {"target_id", f.target_id},
+                 {"state", fusedStateName(f.state)},
+                 {"flags", f.flags},
+                 {"utime", f.utime},
+                 {"publish_utime", f.publish_utime},
+                 {"measurement_camera_id", f.measurement_camera_id},
+                 {"position_m", {f.position_m[0], f.position_m[1], f.position_m[2]}},
+                 {"orientation_wxyz",
+                  {f.orientation_wxyz[0], f.orientation_wxyz[1], f.orientation_wxyz[2],
+                   f.orientation_wxyz[3]}},
+                 {"velocity_mps", {f.velocity_mps[0], f.velocity_mps[1], f.velocity_mps[2]}},
+                 {"position_sigma_m",
+                  {std::sqrt(f.pose_covariance[0]), std::sqrt(f.pose_covariance[7]),
+                   std::sqrt(f.pose_covariance[14])}},
+                 {"camera_ids", cameras}});
+    } else {
+      std::string ids;
+      for (const int32_t id : cameras) ids += fmt::format("{}{}", ids.empty() ? "" : ",", id);
+      std::printf(
+          "fused   #%-6lld target %d  %-8s world xyz [%8.3f %8.3f %8.3f] mm  v [%7.1f %7.1f "
+          "%7.1f] mm/s  sigma %.3f mm  cameras [%s]%s\n",
+          static_cast<long long>(f.sequence), f.target_id, fusedStateName(f.state),
+          f.position_m[0] * 1e3, f.position_m[1] * 1e3, f.position_m[2] * 1e3,
+          f.velocity_mps[0] * 1e3, f.velocity_mps[1] * 1e3, f.velocity_mps[2] * 1e3,
+          std::sqrt(f.pose_covariance[0] + f.pose_covariance[7] + f.pose_covariance[14]) * 1e3,
+          ids.c_str(), (f.flags & lcmt_fused_target::FLAG_STATE_CHANGE) ? "  (state change)" : "");
+    }
+    std::fflush(stdout);
+  }
+
+  // edgetrack-fuser's health: one entry per camera and per target.
+  void onFusionStatus(const uint8_t* data, std::size_t size) {
+    lcmt_fusion_status s{};
+    if (decode(data, size, &s) < 0) {
+      ++malformed_;
+      return;
+    }
+    lastStatusUtime_ = monotonicUtime();
+    if (o_.quiet) return;
+    const int cameras = std::clamp<int>(s.num_cameras, 0, lcmt_fusion_status::MAX_CAMERAS);
+    const int targets = std::clamp<int>(s.num_targets, 0, lcmt_fusion_status::MAX_TARGETS);
+    if (o_.json) {
+      nlohmann::json cams = nlohmann::json::array();
+      for (int i = 0; i < cameras; ++i) {
+        cams.push_back({{"camera_id", s.camera_id[i]},
+                        {"alive", s.alive[i] != 0},
+                        {"camera_state", stateName(s.camera_state[i])},
+                        {"since_last_message_us", s.since_last_message_us[i]},
+                        {"pose_rate_hz", s.pose_rate_hz[i]},
+                        {"clock_valid", s.clock_valid[i] != 0},
+                        {"clock_offset_us", s.clock_offset_us[i]},
+                        {"clock_uncertainty_us", s.clock_uncertainty_us[i]},
+                        {"clock_drift_ppm", s.clock_drift_ppm[i]},
+                        {"clock_steps", s.clock_steps[i]},
+                        {"latency_mean_us", s.latency_mean_us[i]},
+                        {"latency_max_us", s.latency_max_us[i]},
+                        {"accepted", s.measurements_accepted[i]},
+                        {"rejected", s.measurements_rejected[i]},
+                        {"out_of_sequence", s.measurements_out_of_sequence[i]},
+                        {"too_late", s.measurements_too_late[i]},
+                        {"no_clock", s.measurements_no_clock[i]}});
+      }
+      nlohmann::json tgts = nlohmann::json::array();
+      for (int i = 0; i < targets; ++i) {
+        tgts.push_back({{"target_id", s.target_id[i]},
+                        {"state", fusedStateName(s.target_state[i])},
+                        {"since_last_measurement_us", s.since_last_measurement_us[i]},
+                        {"num_cameras", s.target_num_cameras[i]}});
+      }
+      printJson({{"type", "fusion_status"},
+                 {"sequence", s.sequence},
+                 {"utime", s.utime},
+                 {"cameras", cams},
+                 {"targets", tgts},
+                 {"malformed_messages", s.malformed_messages},
+                 {"unknown_camera_messages", s.unknown_camera_messages},
+                 {"publish_failures", s.publish_failures}});
+    } else {
+      std::string line;
+      for (int i = 0; i < cameras; ++i) {
+        line += fmt::format(
+            "  camera {} {} {:.1f} Hz clock {}{:.0f}+-{:.0f} us latency {:.2f} ms accepted {} "
+            "rejected {} late {}",
+            s.camera_id[i], s.alive[i] ? "alive" : "DEAD", s.pose_rate_hz[i],
+            s.clock_valid[i] ? "" : "(not yet) ", s.clock_offset_us[i], s.clock_uncertainty_us[i],
+            s.latency_mean_us[i] / 1e3, s.measurements_accepted[i], s.measurements_rejected[i],
+            s.measurements_too_late[i]);
+      }
+      for (int i = 0; i < targets; ++i) {
+        line += fmt::format("  target {} {} ({} cameras)", s.target_id[i],
+                            fusedStateName(s.target_state[i]), s.target_num_cameras[i]);
+      }
+      std::printf("fusion %s  malformed %lld\n", line.c_str(),
+                  static_cast<long long>(s.malformed_messages));
+    }
+    std::fflush(stdout);
+  }
+
   void onPose(const uint8_t* data, std::size_t size) {
     const int64_t now = monotonicUtime();
     lcmt_pose p{};
@@ -351,6 +487,7 @@ class Monitor {
                  {"position_error_rms_mm", rmsPos},
                  {"position_error_max_mm", maxPos},
                  {"angle_error_max_deg", maxAng},
+                 {"fused", fused_},
                  {"malformed", malformed_},
                  {"ok", failures.empty()}});
     } else {
@@ -370,6 +507,7 @@ class Monitor {
 
   MonitorOptions o_;
   long poses_ = 0;
+  long fused_ = 0;
   long malformed_ = 0;
   int64_t firstUtime_ = 0;
   int64_t lastUtime_ = 0;
@@ -397,6 +535,11 @@ CommandRunner addMonitorCommand(CLI::App& app) {
   sub->add_option("--pose-channel", options->poseChannel)->capture_default_str();
   sub->add_option("--status-channel", options->statusChannel)->capture_default_str();
   sub->add_option("--truth-channel", options->truthChannel)->capture_default_str();
+  sub->add_option("--fused-channel", options->fusedChannel, "edgetrack-fuser's fused targets")
+      ->capture_default_str();
+  sub->add_option("--fusion-status-channel", options->fusionStatusChannel,
+                  "edgetrack-fuser's status")
+      ->capture_default_str();
   sub->add_option("-n,--count", options->count, "exit after this many poses (0: never)");
   sub->add_option("--timeout", options->timeoutS, "exit after this many seconds (0: never)");
   sub->add_flag("--json", options->json, "one JSON object per line");

@@ -4,3 +4,11 @@
 set(counter ${PROJECT_SOURCE_DIR}/tests/transport/allocation_counter.cpp)
 edgetrack_add_test(fuser_fusion_core_test SOURCES fusion_core_test.cpp ${counter}
                    LIBS edgetrack_fuser_core LABEL fuser)
+
+# The whole program with edgetrackd, over udpm in a private network namespace.
+add_test(NAME fuser_lcm_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuser_lcm_test.sh)
+set_tests_properties(
+  fuser_lcm_test
+  PROPERTIES ENVIRONMENT
+             "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edgetrack>;FUSER=$<TARGET_FILE:edgetrack-fuser>;NETNS_RUN=${PROJECT_SOURCE_DIR}/tools/netns-run.sh"
+             LABELS "fuser;e2e" TIMEOUT 300 RUN_SERIAL TRUE)
