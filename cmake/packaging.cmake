@@ -60,9 +60,12 @@ install(CODE "
     set(edgetrack_etc \${CMAKE_INSTALL_PREFIX}/etc/edgetrack)
   endif()
   # The unit and its per-camera template (edgetrackd@NAME reads /etc/edgetrack/NAME.toml).
-  foreach(name edgetrackd.service edgetrackd@.service)
+  # edgetrack-fuser's unit (the master side) likewise.
+  foreach(name edgetrackd.service edgetrackd@.service edgetrack-fuser.service)
     file(READ \"${PROJECT_SOURCE_DIR}/systemd/\${name}\" unit)
     string(REPLACE \"/usr/bin/edgetrackd\" \"\${CMAKE_INSTALL_PREFIX}/bin/edgetrackd\" unit \"\${unit}\")
+    string(REPLACE \"/usr/bin/edgetrack-fuser\" \"\${CMAKE_INSTALL_PREFIX}/bin/edgetrack-fuser\"
+           unit \"\${unit}\")
     string(REPLACE \"/etc/edgetrack/\" \"\${edgetrack_etc}/\" unit \"\${unit}\")
     string(REPLACE \"/usr/share/doc/edgetrack/\" \"\${CMAKE_INSTALL_PREFIX}/share/doc/edgetrack/\"
            unit \"\${unit}\")
@@ -71,7 +74,9 @@ install(CODE "
          FILES \"${PROJECT_BINARY_DIR}/install/\${name}\")
   endforeach()
   file(INSTALL DESTINATION \"\${edgetrack_etc}\" TYPE FILE
-       FILES \"${PROJECT_SOURCE_DIR}/config/edgetrackd.toml\")
+       FILES \"${PROJECT_SOURCE_DIR}/config/edgetrackd.toml\" \"${PROJECT_SOURCE_DIR}/config/fuser.toml\")
+  file(INSTALL DESTINATION \"\${edgetrack_etc}/extrinsics\" TYPE FILE
+       FILES \"${PROJECT_SOURCE_DIR}/config/extrinsics/camera0.yaml\")
 ")
 
 # The Debian package.
@@ -95,7 +100,9 @@ set(CPACK_DEBIAN_PACKAGE_SUGGESTS "liblcm-dev")
 set(edgetrack_deb_dir ${PROJECT_BINARY_DIR}/debian-control)
 file(MAKE_DIRECTORY ${edgetrack_deb_dir})
 # dpkg keeps an operator's edits to a conffile across upgrades (and asks before replacing it).
-file(WRITE ${edgetrack_deb_dir}/conffiles "/etc/edgetrack/edgetrackd.toml\n")
+file(WRITE ${edgetrack_deb_dir}/conffiles
+     "/etc/edgetrack/edgetrackd.toml\n/etc/edgetrack/fuser.toml\n"
+     "/etc/edgetrack/extrinsics/camera0.yaml\n")
 file(WRITE ${edgetrack_deb_dir}/postinst
      "#!/bin/sh\nset -e\n# The unit is installed but not enabled: the operator configures first.\n"
      "if [ -d /run/systemd/system ]; then systemctl daemon-reload || true; fi\n")

@@ -14,7 +14,7 @@ add_test(NAME deploy_systemd_unit_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/
 set_tests_properties(
   deploy_systemd_unit_test
   PROPERTIES ENVIRONMENT
-             "EDGETRACKD=$<TARGET_FILE:edgetrackd>;UNIT=${PROJECT_SOURCE_DIR}/systemd/edgetrackd.service;TEMPLATE=${PROJECT_SOURCE_DIR}/systemd/edgetrackd@.service;EXIT_CODES_H=${PROJECT_SOURCE_DIR}/apps/common/exit_codes.h"
+             "EDGETRACKD=$<TARGET_FILE:edgetrackd>;UNIT=${PROJECT_SOURCE_DIR}/systemd/edgetrackd.service;TEMPLATE=${PROJECT_SOURCE_DIR}/systemd/edgetrackd@.service;EXIT_CODES_H=${PROJECT_SOURCE_DIR}/apps/common/exit_codes.h;FUSER=$<TARGET_FILE:edgetrack-fuser>;FUSER_UNIT=${PROJECT_SOURCE_DIR}/systemd/edgetrack-fuser.service"
              SKIP_RETURN_CODE 77)
 
 if(TARGET edgetrack_lcm_java)

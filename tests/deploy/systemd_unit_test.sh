@@ -7,7 +7,8 @@
 # reload through systemctl) is covered by notify_test.py standing in for systemd.
 # The per-camera template (TEMPLATE, edgetrackd@.service) gets the same checks on an instance, and
 # must be the unit but for its Description and ExecStart.
-# Needs: EDGETRACKD, UNIT, TEMPLATE, EXIT_CODES_H.
+# edgetrack-fuser's unit (FUSER_UNIT, running FUSER) gets the verify and security checks too.
+# Needs: EDGETRACKD, UNIT, TEMPLATE, EXIT_CODES_H, FUSER, FUSER_UNIT.
 source "$(dirname "$0")/../apps/lib.sh"
 if ! command -v systemd-analyze >/dev/null; then
   echo "SKIP: systemd-analyze missing (apt install systemd; tools/install-deps.sh does)"
@@ -96,8 +97,30 @@ for key in Type=notify WatchdogSec= Restart=on-failure StartLimitBurst= StartLim
   SystemCallFilter=@system-service ExecReload=; do
   grep -q "^$key" "$UNIT" && pass "unit sets $key" || fail "unit lacks $key"
 done
+# edgetrack-fuser's unit: verified, rated at most 2.0, Type=notify with a watchdog, no devices.
+sed "s|/usr/bin/edgetrack-fuser|$FUSER|" "$FUSER_UNIT" >"$tmp/unit/edgetrack-fuser.service"
+if systemd-analyze verify "$tmp/unit/edgetrack-fuser.service" >"$tmp/verify.out" 2>&1 &&
+  ! grep -qi "unknown\|invalid\|failed\|error" "$tmp/verify.out"; then
+  pass "systemd-analyze verify edgetrack-fuser: no complaint"
+else
+  fail "systemd-analyze verify edgetrack-fuser: $(cat "$tmp/verify.out")"
+fi
+systemd-analyze security --offline=yes --threshold=20 "$tmp/unit/edgetrack-fuser.service" \
+  >"$tmp/security.out" 2>&1 && pass "edgetrack-fuser: exposure $(sed -n \
+  's/.*Overall exposure level for edgetrack-fuser.service: \([0-9.]*\).*/\1/p' \
+  "$tmp/security.out") (at most 2.0)" || fail "edgetrack-fuser: $(tail -3 "$tmp/security.out")"
+for key in Type=notify WatchdogSec= Restart=on-failure DynamicUser=yes DevicePolicy=closed \
+  PrivateDevices=yes ProtectSystem=strict NoNewPrivileges=yes "CapabilityBoundingSet=" \
+  MemoryDenyWriteExecute=yes "RestrictAddressFamilies=AF_INET AF_UNIX" IPAddressDeny=any \
+  SystemCallFilter=@system-service; do
+  grep -q "^$key" "$FUSER_UNIT" && pass "fuser unit sets $key" || fail "fuser unit lacks $key"
+done
+
 code=$(sed -n 's/.*kExitConfig = \([0-9]*\);.*/\1/p' "$EXIT_CODES_H")
 grep -q "^RestartPreventExitStatus=$code\$" "$UNIT" &&
   pass "RestartPreventExitStatus=$code is the daemon's kExitConfig" ||
   fail "RestartPreventExitStatus is not kExitConfig ($code)"
+grep -q "^RestartPreventExitStatus=$code\$" "$FUSER_UNIT" &&
+  pass "the fuser unit's RestartPreventExitStatus=$code is kExitConfig" ||
+  fail "the fuser unit's RestartPreventExitStatus is not kExitConfig ($code)"
 finish
