@@ -10,5 +10,8 @@ add_test(NAME fuser_lcm_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuser_lcm_
 set_tests_properties(
   fuser_lcm_test
   PROPERTIES ENVIRONMENT
-             "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edgetrack>;FUSER=$<TARGET_FILE:edgetrack-fuser>;NETNS_RUN=${PROJECT_SOURCE_DIR}/tools/netns-run.sh"
+             "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edgetrack>;FUSER=$<TARGET_FILE:edgetrack-fuser>;MASTER_LOOP=$<TARGET_FILE:master_loop>;NETNS_RUN=${PROJECT_SOURCE_DIR}/tools/netns-run.sh"
              LABELS "fuser;e2e" TIMEOUT 300 RUN_SERIAL TRUE)
+
+edgetrack_add_test(fuser_client_test SOURCES fused_target_client_test.cpp ${counter}
+                   LIBS edgetrack_fuser_client LABEL fuser)

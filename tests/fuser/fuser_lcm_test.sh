@@ -8,7 +8,8 @@
 # B's extrinsics in B's; the clock estimate of a camera on this host is a small offset; and after
 # edgetrackd is killed (SIGKILL) fuser A's status reports camera 0 dead within 0.5 s. Both fusers
 # then stop on SIGTERM with exit 0; a configuration naming a missing extrinsics file exits 78.
-# Needs: EDGETRACKD, EDGETRACK, FUSER, NETNS_RUN.
+# examples/master_loop runs against fuser A for a second meanwhile.
+# Needs: EDGETRACKD, EDGETRACK, FUSER, MASTER_LOOP, NETNS_RUN.
 source "$(dirname "$0")/../apps/lib.sh"
 if [ "${EDGETRACK_NETNS:-}" != 1 ]; then
   exec bash "$NETNS_RUN" bash "$0" "$@"
@@ -100,6 +101,12 @@ until [ "$(grep -c '"type":"fused"' "$tmp/monitor.out")" -ge 45 ] || [ $waited -
   sleep 0.1
   waited=$((waited + 1))
 done
+# The example master loop, on the client library's own LCM thread, predicts target 7 at 1 kHz.
+"$MASTER_LOOP" --url "$url" --target 7 --seconds 1 >"$tmp/master.out" 2>&1
+master_rc=$?
+[ "$master_rc" = 0 ] && grep -q "TRACKING" "$tmp/master.out" &&
+  pass "master_loop predicts target 7 at 1 kHz: $(grep summary "$tmp/master.out")" ||
+  fail "master_loop (exit $master_rc): $(tail -3 "$tmp/master.out")"
 kill_us=$(date +%s%6N)
 kill -KILL "$daemon"
 wait "$daemon" 2>/dev/null
