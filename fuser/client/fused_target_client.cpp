@@ -34,6 +34,10 @@ struct Payload {
   double covariance[144];
 };
 static_assert(sizeof(Payload) % sizeof(uint64_t) == 0);
+static_assert(FusedPrediction::kAcquired == lcmt_fused_target::STATE_ACQUIRED);
+static_assert(FusedPrediction::kTracking == lcmt_fused_target::STATE_TRACKING);
+static_assert(FusedPrediction::kCoasting == lcmt_fused_target::STATE_COASTING);
+static_assert(FusedPrediction::kLost == lcmt_fused_target::STATE_LOST);
 constexpr std::size_t kWords = sizeof(Payload) / sizeof(uint64_t);
 
 // One target: a sequence lock over the payload's words. The words are atomics accessed relaxed,

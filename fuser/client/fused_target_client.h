@@ -14,9 +14,11 @@ namespace edgetrack {
 /// latest lcmt_fused_target. World frame; metres, radians, seconds; times are microseconds of the
 /// master clock (CLOCK_MONOTONIC of the host edgetrack-fuser runs on).
 struct FusedPrediction {
+  /// Values of state: lcmt_fused_target::STATE_*.
+  static constexpr int8_t kAcquired = 1, kTracking = 2, kCoasting = 3, kLost = 4;
+
   int32_t targetId = 0;
-  /// lcmt_fused_target::STATE_* at `utime` (1 acquired, 2 tracking, 3 coasting, 4 lost): do not
-  /// steer by a coasting target for long, nor by a lost one at all.
+  /// One of k* at `utime`: do not steer by a coasting target for long, nor by a lost one at all.
   int8_t state = 0;
   /// The time asked for.
   int64_t utime = 0;
