@@ -14,6 +14,7 @@
 #include <string_view>
 #include <system_error>
 #include <tuple>
+#include <utility>
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
@@ -293,6 +294,16 @@ std::string parseCamera(const cv::FileNode& root, CameraModel* model) {
 std::optional<CameraModel> loadCameraFile(const std::string& path, std::string* error) {
   std::string text;
   if (!readBoundedTextFile(path, kMaxCameraFileBytes, &text, error)) return std::nullopt;
+  return parseCameraFile(std::move(text), path, error);
+}
+
+std::optional<CameraModel> parseCameraFile(std::string text, const std::string& path,
+                                           std::string* error) {
+  if (text.size() > kMaxCameraFileBytes) {
+    setError(error, fmt::format("{}: {} bytes, more than the {} bytes allowed", path, text.size(),
+                                kMaxCameraFileBytes));
+    return std::nullopt;
+  }
   const std::size_t first = text.find_first_not_of(" \t\r\n");
   const bool xml = first != std::string::npos && text[first] == '<';
   if (const std::string e = xml ? scanXml(text) : scanYaml(text); !e.empty()) {

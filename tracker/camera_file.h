@@ -22,6 +22,9 @@ namespace edgetrack {
 /// (or line) when the file is missing, unreadable, not YAML/XML, or holds a wrong or non-finite
 /// value. Not for the frame path: it allocates.
 std::optional<CameraModel> loadCameraFile(const std::string& path, std::string* error);
+/// The same from the file's text (at most 64 KiB); `path` stands in for the file name in messages.
+std::optional<CameraModel> parseCameraFile(std::string text, const std::string& path,
+                                           std::string* error);
 
 /// Writes `model` in the same layout, with `rmsPx` (the calibration's RMS reprojection error,
 /// pixels; negative to omit) as `avg_reprojection_error`. Refuses a model that fails

@@ -70,6 +70,23 @@ TEST_F(CameraFileTest, LoadsOpenCvSampleLayout) {
   EXPECT_DOUBLE_EQ(dut_->distortion[4], 0.003);
 }
 
+TEST(CameraFileParseTest, ParsesTextAsLoadReadsAFile) {
+  const std::string text =
+      "image_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n"
+      "   cols: 3\n   dt: d\n   data: [ 500., 0., 319.5, 0., 510., 239.5, 0., 0., 1. ]\n"
+      "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n"
+      "   data: [ -0.1, 0.01, 0.001, -0.002, 0.003 ]\n";
+  std::string error;
+  const auto dut = parseCameraFile(text, "given.yaml", &error);
+  ASSERT_TRUE(dut.has_value()) << error;
+  EXPECT_DOUBLE_EQ(dut->fy, 510);
+  EXPECT_DOUBLE_EQ(dut->distortion[4], 0.003);
+  EXPECT_FALSE(parseCameraFile("image_width: [", "given.yaml", &error).has_value());
+  EXPECT_NE(error.find("given.yaml"), std::string::npos) << error;
+  EXPECT_FALSE(parseCameraFile(std::string(65 * 1024, ' '), "big.yaml", &error).has_value());
+  EXPECT_NE(error.find("more than"), std::string::npos) << error;
+}
+
 TEST_F(CameraFileTest, RoundTripsThroughSave) {
   CameraModel model = CameraModel::fromVerticalFov(1920, 1080, 60.0);
   model.fx += 1.25;
