@@ -23,9 +23,27 @@ add_compile_options(-Wall -Wextra -Wshadow)
 if(EDGETRACK_WERROR)
   add_compile_options(-Werror)
 endif()
-if(EDGETRACK_SANITIZE)
+# ThreadSanitizer cannot share a process with AddressSanitizer, hence a second option.
+option(EDGETRACK_TSAN "Build with ThreadSanitizer" OFF)
+# libFuzzer targets (fuzz/) under ASan and UBSan; clang only (tools/fuzz.sh builds build-fuzz/).
+option(EDGETRACK_FUZZ "Build the libFuzzer targets of fuzz/ (clang, ASan and UBSan)" OFF)
+if((EDGETRACK_SANITIZE AND EDGETRACK_TSAN) OR (EDGETRACK_FUZZ AND EDGETRACK_TSAN))
+  message(FATAL_ERROR "EDGETRACK_TSAN excludes EDGETRACK_SANITIZE and EDGETRACK_FUZZ")
+endif()
+if(EDGETRACK_SANITIZE OR EDGETRACK_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(EDGETRACK_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+if(EDGETRACK_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "EDGETRACK_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-14)")
+  endif()
+  # Coverage feedback in every library; the fuzz targets link libFuzzer's main themselves.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
@@ -52,6 +70,11 @@ foreach(module common capture sim_source tracker transport fusion pipeline testb
 endforeach()
 
 include(cmake/packaging.cmake)
+
+if(EDGETRACK_FUZZ)
+  enable_testing()
+  add_subdirectory(fuzz)
+endif()
 
 if(EDGETRACK_BUILD_BENCHMARKS)
   add_subdirectory(bench)

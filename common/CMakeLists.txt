@@ -7,3 +7,7 @@ target_link_libraries(edgetrack_common PUBLIC Eigen3::Eigen fmt::fmt toml11::tom
 # tests that count allocations, never into the daemon.
 add_library(edgetrack_alloc_counter OBJECT alloc_counter.cpp)
 target_include_directories(edgetrack_alloc_counter PUBLIC ${PROJECT_SOURCE_DIR})
+if(EDGETRACK_SANITIZE OR EDGETRACK_TSAN OR EDGETRACK_FUZZ)
+  # The sanitizer's malloc stays: the counter counts nothing (alloc_counter.cpp).
+  target_compile_definitions(edgetrack_alloc_counter PRIVATE EDGETRACK_NO_ALLOC_COUNTER)
+endif()

@@ -6,6 +6,19 @@
 #include <cstddef>
 #include <new>
 
+// A sanitizer brings its own malloc, which a second replacement would bypass: under one
+// (EDGETRACK_SANITIZE, EDGETRACK_TSAN, EDGETRACK_FUZZ) nothing is replaced and stop() says -1, so
+// a test that counts fails instead of passing on a count of zero. tools/sanitize.sh leaves those
+// tests out.
+#ifdef EDGETRACK_NO_ALLOC_COUNTER
+
+namespace edgetrack {
+void AllocationCounter::start() {}
+long AllocationCounter::stop() { return -1; }
+}  // namespace edgetrack
+
+#else
+
 extern "C" {
 void* __libc_malloc(size_t);
 void* __libc_calloc(size_t, size_t);
@@ -80,3 +93,5 @@ void operator delete(void* p, size_t) noexcept { free(p); }
 void operator delete[](void* p, size_t) noexcept { free(p); }
 void operator delete(void* p, std::align_val_t) noexcept { free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { free(p); }
+
+#endif  // EDGETRACK_NO_ALLOC_COUNTER

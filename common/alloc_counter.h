@@ -12,7 +12,8 @@ class AllocationCounter {
  public:
   /// Starts counting this thread's allocations from zero.
   static void start();
-  /// Stops counting and returns the allocations counted since start().
+  /// Stops counting and returns the allocations counted since start(); -1 in a sanitizer build,
+  /// where nothing is counted.
   static long stop();
 };
 
