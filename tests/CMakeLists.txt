@@ -15,3 +15,8 @@ foreach(module common capture sim_source tracker transport fusion pipeline apps 
     add_subdirectory(${module})
   endif()
 endforeach()
+
+# The fuzz targets (fuzz/) over their seed corpora, in the fuzz build tools/fuzz.sh makes
+# (build-fuzz/, clang); skipped where there is none, as in a fresh clone. tools/fuzz.sh fuzzes.
+add_test(NAME fuzz_seed_corpora COMMAND bash ${PROJECT_SOURCE_DIR}/tools/fuzz.sh --seeds)
+set_tests_properties(fuzz_seed_corpora PROPERTIES LABELS fuzz SKIP_RETURN_CODE 77 TIMEOUT 1200)
