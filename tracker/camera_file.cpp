@@ -137,7 +137,9 @@ std::string scanYaml(const std::string& text) {
       } else if ((c == ']' || c == '}') && depth > 0) {
         --depth;
       } else if (tokenStart && !isSeparator(c)) {
-        std::size_t e = i;
+        // A '#' right after a separator (",#") starts no comment here: it is the token's first
+        // character, so that the scan moves on past it.
+        std::size_t e = i + 1;
         while (e < text.size() && !isSeparator(text[e]) && text[e] != '#') ++e;
         const std::string_view token(text.data() + i, e - i);
         if (outOfIntRange(token)) {

@@ -87,6 +87,16 @@ TEST(CameraFileParseTest, ParsesTextAsLoadReadsAFile) {
   EXPECT_NE(error.find("more than"), std::string::npos) << error;
 }
 
+// The pre-parse scan once stood still on a '#' straight after a separator, for ever.
+TEST(CameraFileParseTest, HashAfterASeparatorEndsTheScan) {
+  std::string error;
+  EXPECT_FALSE(parseCameraFile("image_width: [1,#2]\n", "hash.yaml", &error).has_value());
+  EXPECT_FALSE(parseCameraFile("a: 1,#\nb: {x:#1}\n", "hash.yaml", &error).has_value());
+  // The token after it is still checked for range.
+  EXPECT_FALSE(parseCameraFile("a: [1,#2, 99999999999]\n", "hash.yaml", &error).has_value());
+  EXPECT_NE(error.find("out of range"), std::string::npos) << error;
+}
+
 TEST_F(CameraFileTest, RoundTripsThroughSave) {
   CameraModel model = CameraModel::fromVerticalFov(1920, 1080, 60.0);
   model.fx += 1.25;
