@@ -30,7 +30,7 @@ namespace {
 constexpr std::size_t kMaxCameraFileBytes = 64 * 1024;
 constexpr int kMaxFlowNesting = 32;      // open [ and { (or XML elements) at once
 constexpr std::size_t kMaxIndent = 128;  // leading spaces and "- " of a line: block nesting
-constexpr int kMaxRosMatrixSide = 16;
+constexpr int kMaxMatrixSide = 16;       // rows or cols of any matrix
 
 void setError(std::string* error, std::string message) {
   if (error != nullptr) *error = std::move(message);
@@ -55,21 +55,38 @@ bool outOfIntRange(std::string_view token) {
   return v > INT32_MAX || v < INT32_MIN;
 }
 
-// XML: element nesting only.
+// XML: element nesting, and integers beyond 32 bits in element text.
 std::string scanXml(const std::string& text) {
   int depth = 0;
   std::size_t line = 1;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    if (text[i] == '\n') ++line;
-    if (text[i] == '<' && i + 1 < text.size()) {
-      const char next = text[i + 1];
-      if (next == '/') {
-        --depth;
-      } else if (next != '?' && next != '!' && ++depth > kMaxFlowNesting) {
-        return fmt::format("{}: elements nested more than {} deep", line, kMaxFlowNesting);
+  bool inTag = false;
+  std::size_t word = std::string::npos;  // start of the current word of element text
+  for (std::size_t i = 0; i <= text.size(); ++i) {
+    const char c = i < text.size() ? text[i] : '\0';
+    const bool space = c == ' ' || c == '\t' || c == '\n' || c == '\r';
+    if (word != std::string::npos && (c == '<' || c == '\0' || space)) {
+      const std::string_view token(text.data() + word, i - word);
+      if (outOfIntRange(token)) return fmt::format("{}: integer {} is out of range", line, token);
+      word = std::string::npos;
+    }
+    if (i == text.size()) break;
+    if (c == '\n') ++line;
+    if (c == '<') {
+      inTag = true;
+      if (i + 1 < text.size()) {
+        const char next = text[i + 1];
+        if (next == '/') {
+          --depth;
+        } else if (next != '?' && next != '!' && ++depth > kMaxFlowNesting) {
+          return fmt::format("{}: elements nested more than {} deep", line, kMaxFlowNesting);
+        }
       }
-    } else if (text[i] == '/' && i + 1 < text.size() && text[i + 1] == '>') {
+    } else if (c == '/' && i + 1 < text.size() && text[i + 1] == '>') {
       --depth;
+    } else if (c == '>') {
+      inTag = false;
+    } else if (!inTag && !space && word == std::string::npos) {
+      word = i;
     }
   }
   return {};
@@ -173,9 +190,9 @@ std::string readRosMatrix(const cv::FileNode& node, const char* key, cv::Mat* m)
   int rows = 0, cols = 0;
   if (auto e = readInt(node, "rows", &rows); !e.empty()) return fmt::format("{}.{}", key, e);
   if (auto e = readInt(node, "cols", &cols); !e.empty()) return fmt::format("{}.{}", key, e);
-  if (rows < 1 || cols < 1 || rows > kMaxRosMatrixSide || cols > kMaxRosMatrixSide) {
-    return fmt::format("{}: rows and cols must be in 1..{}, got {}x{}", key, kMaxRosMatrixSide,
-                       rows, cols);
+  if (rows < 1 || cols < 1 || rows > kMaxMatrixSide || cols > kMaxMatrixSide) {
+    return fmt::format("{}: rows and cols must be in 1..{}, got {}x{}", key, kMaxMatrixSide, rows,
+                       cols);
   }
   const cv::FileNode data = node["data"];
   if (!data.isSeq() || data.size() != static_cast<std::size_t>(rows * cols)) {
@@ -203,6 +220,15 @@ std::string readMatrix(const cv::FileNode& root, const char* key, cv::Mat* value
     // Only floating point: "u" would read the values as bytes (fx 500 becomes 244).
     if (!dt.isString() || (dt.string() != "d" && dt.string() != "f")) {
       return fmt::format("{}: dt must be d or f (floating point)", key);
+    }
+    // FileStorage allocates rows x cols before it reads the data: a corrupt size must not
+    // become gigabytes.
+    int rows = 0, cols = 0;
+    if (auto e = readInt(node, "rows", &rows); !e.empty()) return fmt::format("{}.{}", key, e);
+    if (auto e = readInt(node, "cols", &cols); !e.empty()) return fmt::format("{}.{}", key, e);
+    if (rows < 1 || cols < 1 || rows > kMaxMatrixSide || cols > kMaxMatrixSide) {
+      return fmt::format("{}: rows and cols must be in 1..{}, got {}x{}", key, kMaxMatrixSide, rows,
+                         cols);
     }
     node >> m;
   } else if (!node["data"].empty()) {

@@ -97,6 +97,36 @@ TEST(CameraFileParseTest, HashAfterASeparatorEndsTheScan) {
   EXPECT_NE(error.find("out of range"), std::string::npos) << error;
 }
 
+// FileStorage sizes an !!opencv-matrix from its rows and cols before reading its data: a corrupt
+// size once asked for 80 GB.
+TEST(CameraFileParseTest, MatrixSizeIsBoundedBeforeOpenCvAllocates) {
+  const auto xml = [](const std::string& cols) {
+    return "<?xml version=\"1.0\"?>\n<opencv_storage>\n<image_width>640</image_width>\n"
+           "<image_height>480</image_height>\n<camera_matrix type_id=\"opencv-matrix\">"
+           "<rows>3</rows><cols>3</cols><dt>d</dt>\n<data>500. 0. 319.5 0. 510. 239.5 0. 0. 1."
+           "</data></camera_matrix>\n<distortion_coefficients type_id=\"opencv-matrix\">"
+           "<rows>5</rows><cols>" +
+           cols +
+           "</cols><dt>d</dt>\n<data>-0.1 0.01 0.001 -0.002 0.003</data>"
+           "</distortion_coefficients>\n</opencv_storage>\n";
+  };
+  std::string error;
+  ASSERT_TRUE(parseCameraFile(xml("1"), "ok.xml", &error).has_value()) << error;
+  EXPECT_FALSE(parseCameraFile(xml("2147483647"), "big.xml", &error).has_value());
+  EXPECT_NE(error.find("rows and cols must be in 1..16"), std::string::npos) << error;
+  EXPECT_FALSE(parseCameraFile(xml("\xc6"), "garbled.xml", &error).has_value());
+  // Beyond 32 bits FileStorage would keep the low bits (4294967297 -> 1): refused first.
+  EXPECT_FALSE(parseCameraFile(xml("4294967297"), "wrapped.xml", &error).has_value());
+  EXPECT_NE(error.find("out of range"), std::string::npos) << error;
+  const std::string yaml =
+      "image_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n"
+      "   cols: 3\n   dt: d\n   data: [ 500., 0., 319.5, 0., 510., 239.5, 0., 0., 1. ]\n"
+      "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 100000\n   dt: d\n"
+      "   data: [ -0.1, 0.01, 0.001, -0.002, 0.003 ]\n";
+  EXPECT_FALSE(parseCameraFile(yaml, "big.yaml", &error).has_value());
+  EXPECT_NE(error.find("rows and cols must be in 1..16"), std::string::npos) << error;
+}
+
 TEST_F(CameraFileTest, RoundTripsThroughSave) {
   CameraModel model = CameraModel::fromVerticalFov(1920, 1080, 60.0);
   model.fx += 1.25;
