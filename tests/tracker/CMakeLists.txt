@@ -11,6 +11,8 @@ edgetrack_add_test(tracker_camera_file_test SOURCES camera_file_test.cpp LIBS ed
 edgetrack_add_test(tracker_board_test SOURCES board_test.cpp LIBS edgetrack_tracker LABEL tracker)
 edgetrack_add_test(tracker_checkerboard_tracker_test SOURCES checkerboard_tracker_test.cpp
                    LIBS edgetrack_tracker_test_support LABEL tracker)
+edgetrack_add_test(tracker_checkerboard_detector_test SOURCES checkerboard_detector_test.cpp
+                   LIBS edgetrack_tracker_test_support LABEL tracker)
 edgetrack_add_test(tracker_tracker_test SOURCES tracker_test.cpp LIBS edgetrack_tracker_test_support
                    LABEL tracker)
 edgetrack_add_test(tracker_board_locator_test SOURCES board_locator_test.cpp
