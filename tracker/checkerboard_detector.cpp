@@ -11,6 +11,16 @@
 namespace edgetrack {
 namespace {
 
+// The per-pixel loops (blur, saddle response) are integer arithmetic, so a build for x86-64's
+// baseline (SSE2, no 32-bit vector multiply) leaves them half scalar; with an AVX2 clone chosen
+// at load time they run at about half the instructions (docs/BENCHMARKS.md), with the same
+// results bit for bit. Elsewhere (aarch64's NEON is baseline) the one build serves.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define EDGETRACK_PIXEL_LOOPS __attribute__((target_clones("avx2", "default")))
+#else
+#define EDGETRACK_PIXEL_LOOPS
+#endif
+
 // Rows between two looks at the SearchStop: ~0.1 ms of a 1080p pass.
 constexpr int kStopCheckRows = 32;
 // Side of the cells junctions are binned in for neighbour queries, pixels.
@@ -95,6 +105,7 @@ DetectStatus CheckerboardDetector::detectAt(const cv::Mat& image, float scale, f
   return DetectStatus::kNotFound;
 }
 
+EDGETRACK_PIXEL_LOOPS
 bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop& stop) {
   const int cols = image.cols;
   const int rows = image.rows;

@@ -638,10 +638,14 @@ int CheckerboardTracker::solveIppe(const cv::Matx33d& k, const cv::Matx<double, 
   // that is merely wrong, which refinement cannot always repair (seen: 34 degrees off with 0.87 px
   // of error). Solving also for the board turned by 90 degrees about its normal moves the
   // singularity away; all candidates are refined and the best kept, so neither solve has to be
-  // trusted.
+  // trusted. When every rotation of the first solve is well away from 180 degrees (most boards:
+  // the second solve would give the same two poses again) the second is skipped.
+  constexpr double kSingularityMarginRad = 30.0 * std::numbers::pi / 180.0;
   int good = 0;
+  bool nearSingular = false;
   for (int attempt = 0; attempt < 2; ++attempt) {
     const bool turned = attempt == 1;
+    if (turned && !nearSingular && good > 0) break;
     rvecs_.clear();
     tvecs_.clear();
     const int solutions =
@@ -651,6 +655,7 @@ int CheckerboardTracker::solveIppe(const cv::Matx33d& k, const cv::Matx<double, 
       cv::Vec3d r, t;
       rvecs_[s].convertTo(r, CV_64F);
       tvecs_[s].convertTo(t, CV_64F);
+      if (!(cv::norm(r) <= std::numbers::pi - kSingularityMarginRad)) nearSingular = true;
       if (!(cv::norm(r) <= std::numbers::pi + 1e-6) || !std::isfinite(cv::norm(t))) continue;
       Pose p = Pose::fromRvecTvec(r.val, t.val);
       // p maps turned points Rz(90) P; the board's own pose is p * Rz(90).

@@ -94,8 +94,9 @@ bool refinePose(const Eigen::Vector3d* targetPoints, const Eigen::Vector2d* norm
       }
     } else {
       lambda *= 10;
-      if (lambda > 1e12) {
-        // No step lowers the cost any more: at the minimum, up to rounding.
+      // No step lowers the cost any more: at the minimum, up to rounding. A refused step already
+      // under the tolerance says so at once (more damping only shortens it).
+      if (lambda > 1e12 || step.norm() < options.stepTolerance) {
         res.converged = true;
         break;
       }

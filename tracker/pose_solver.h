@@ -13,7 +13,9 @@ namespace edgetrack {
 
 struct PoseSolverOptions {
   int maxIterations = 30;
-  double stepTolerance = 1e-12;  ///< stop when the update's norm (rad and m) falls below this
+  /// Stop when the update's norm (rad and m) falls below this: 1e-10 m is a thousandth of the
+  /// smallest error the test bed reports; below it the steps are rounding noise.
+  double stepTolerance = 1e-10;
 };
 
 struct PoseSolverResult {
