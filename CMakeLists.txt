@@ -47,7 +47,7 @@ add_library(lcm::lcm UNKNOWN IMPORTED)
 set_target_properties(lcm::lcm PROPERTIES IMPORTED_LOCATION "${LCM_LIBRARY}"
                                           INTERFACE_INCLUDE_DIRECTORIES "${LCM_INCLUDE_DIR}")
 
-foreach(module common capture sim_source tracker transport fusion pipeline testbed apps fuser examples python)
+foreach(module common capture sim_source tracker transport fusion calibration pipeline testbed apps fuser examples python)
   add_subdirectory(${module})
 endforeach()
 

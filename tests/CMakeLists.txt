@@ -10,7 +10,7 @@ function(edgetrack_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABEL}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(module common capture sim_source tracker transport fusion pipeline apps fuser testbed deploy python)
+foreach(module common capture sim_source tracker transport fusion calibration pipeline apps fuser testbed deploy python)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
