@@ -32,11 +32,11 @@ add_executable(edgetrack edgetrack/main.cpp edgetrack/monitor.cpp edgetrack/pose
                          edgetrack/render_command.cpp edgetrack/spy_command.cpp
                          edgetrack/log2csv_command.cpp edgetrack/sweep_command.cpp
                          edgetrack/calibrate_command.cpp edgetrack/list_cameras_command.cpp
-                         edgetrack/print_tags_command.cpp)
+                         edgetrack/print_tags_command.cpp edgetrack/extrinsics_command.cpp)
 include(GNUInstallDirs)
 target_compile_definitions(edgetrack PRIVATE
                            EDGETRACK_INSTALL_JAVA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/java")
-target_link_libraries(edgetrack PRIVATE edgetrack_app CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(edgetrack PRIVATE edgetrack_app edgetrack_calibration CLI11::CLI11 nlohmann_json::nlohmann_json
                                         ${OpenCV_LIBS})
 
 # The test bed (testbed/): `edgetrack sweep` and `edgetrack calibrate`; --plot finds

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// edgetrack: the command-line tool (monitor, pose, render, spy, log2csv, sweep, calibrate).
+// edgetrack: the command-line tool (monitor, pose, render, spy, log2csv, sweep, calibrate,
+// extrinsics).
 #include <map>
 #include <string>
 
@@ -12,6 +13,7 @@ CommandRunner addSweepCommand(CLI::App& app);        // sweep_command.cpp
 CommandRunner addCalibrateCommand(CLI::App& app);    // calibrate_command.cpp
 CommandRunner addListCamerasCommand(CLI::App& app);  // list_cameras_command.cpp
 CommandRunner addPrintTagsCommand(CLI::App& app);    // print_tags_command.cpp
+CommandRunner addExtrinsicsCommand(CLI::App& app);   // extrinsics_command.cpp
 }  // namespace edgetrack
 
 int main(int argc, char** argv) {
@@ -35,6 +37,7 @@ int main(int argc, char** argv) {
   add(addLog2CsvCommand);
   add(addListCamerasCommand);
   add(addPrintTagsCommand);
+  add(addExtrinsicsCommand);
   CLI11_PARSE(app, argc, argv);
   for (auto& [sub, run] : runners) {
     if (sub->parsed()) return run();

@@ -7,3 +7,9 @@ edgetrack_add_test(calibration_reference_extrinsics_test SOURCES reference_extri
                    LIBS edgetrack_calibration edgetrack_calibration_test_support LABEL calibration)
 edgetrack_add_test(calibration_joint_extrinsics_test SOURCES joint_extrinsics_test.cpp
                    LIBS edgetrack_calibration edgetrack_calibration_test_support LABEL calibration)
+# The command itself, on images written to disk.
+edgetrack_add_test(calibration_extrinsics_cli_test SOURCES extrinsics_cli_test.cpp
+                   LIBS edgetrack_calibration edgetrack_calibration_test_support LABEL calibration)
+target_compile_definitions(calibration_extrinsics_cli_test
+                           PRIVATE EDGETRACK_BINARY="$<TARGET_FILE:edgetrack>")
+add_dependencies(calibration_extrinsics_cli_test edgetrack)

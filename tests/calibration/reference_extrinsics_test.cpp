@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -173,7 +174,11 @@ TEST(ReferenceExtrinsicsTest, CovarianceMatchesMonteCarlo) {
 // Rendered views: a camera 1.0 m from a 9x6 board of 25 mm squares fixed at a known world pose.
 class RenderedReferenceTest : public ::testing::Test {
  protected:
-  static constexpr int kFrames = 20;
+  // 20 frames keep ctest short; EDGETRACK_EXTRINSICS_FRAMES=100 runs the full 100.
+  static int frames() {
+    const char* env = std::getenv("EDGETRACK_EXTRINSICS_FRAMES");
+    return env != nullptr && std::atoi(env) > 0 ? std::atoi(env) : 20;
+  }
 
   void SetUp() override {
     board_ = *BoardSpec::parse("9x6:0.025", nullptr);
@@ -224,7 +229,8 @@ class RenderedReferenceTest : public ::testing::Test {
 };
 
 TEST_F(RenderedReferenceTest, StillTargetGivesTheCameraWithin03MmAnd002Degree) {
-  const std::vector<PoseSample> samples = observe(kFrames, 1.0);
+  const int n = frames();
+  const std::vector<PoseSample> samples = observe(n, 1.0);
   std::string error;
   const auto r = estimateReferenceExtrinsics(worldFromTarget_, Matrix6d::Zero(), samples,
                                              ReferenceOptions{}, &error);
@@ -239,13 +245,12 @@ TEST_F(RenderedReferenceTest, StillTargetGivesTheCameraWithin03MmAnd002Degree) {
       "reference target, 1920x1080, %d frames, noise sigma 1: camera %.4f mm and %.5f degree from "
       "the truth; frames spread %.4f mm, %.5f degree; 1-sigma position %.3f %.3f %.3f mm, angle "
       "%.4f %.4f %.4f degree\n",
-      kFrames, positionErrorM * 1e3, angleErrorRad / kDeg,
-      r->cameraFromTarget.positionSpreadM * 1e3, r->cameraFromTarget.angleSpreadRad / kDeg,
-      sigmaM.x() * 1e3, sigmaM.y() * 1e3, sigmaM.z() * 1e3, sigmaRad.x() / kDeg,
-      sigmaRad.y() / kDeg, sigmaRad.z() / kDeg);
+      n, positionErrorM * 1e3, angleErrorRad / kDeg, r->cameraFromTarget.positionSpreadM * 1e3,
+      r->cameraFromTarget.angleSpreadRad / kDeg, sigmaM.x() * 1e3, sigmaM.y() * 1e3,
+      sigmaM.z() * 1e3, sigmaRad.x() / kDeg, sigmaRad.y() / kDeg, sigmaRad.z() / kDeg);
   EXPECT_LT(positionErrorM, 0.3e-3);
   EXPECT_LT(angleErrorRad, 0.02 * kDeg);
-  EXPECT_EQ(r->framesWithCovariance, kFrames);
+  EXPECT_EQ(r->framesWithCovariance, n);
   // The reported 1-sigma is not overconfident: the error within 4 sigma on each axis.
   const Eigen::Vector3d e = r->worldFromCamera.pose.positionM - worldFromCamera_.positionM;
   for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(e[k]), 4 * sigmaM[k] + 1e-6) << k;
