@@ -7,7 +7,8 @@ add_library(edgetrack_app STATIC common/config.cpp common/tag_layout_file.cpp co
 target_include_directories(edgetrack_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_app PUBLIC edgetrack_pipeline edgetrack_sim edgetrack_tracker
                                            edgetrack_transport edgetrack_capture edgetrack_v4l2
-                                           edgetrack_libcamera edgetrack_common toml11::toml11
+                                           edgetrack_libcamera edgetrack_fusion edgetrack_common
+                                           toml11::toml11
                                            fmt::fmt spdlog::spdlog)
 target_compile_definitions(edgetrack_app PUBLIC EDGETRACK_VERSION="${PROJECT_VERSION}")
 

@@ -87,12 +87,20 @@ int Pipeline::step(int timeoutMs) {
 
 void Pipeline::publishTruth(const FrameView& frame) {
   truth_.sequence = static_cast<int64_t>(frame.sequence);
-  truth_.exposure_utime = frame.exposureUtime;
+  truth_.exposure_utime = frame.exposureUtime + options_.clockOffsetUs;
   for (uint32_t i = 0; i < frame.truth->count; ++i) {
     const TruthPose& t = frame.truth->targets[i];
     truth_.target_id = t.targetId;
     copyPose(t.pose, truth_.position_m, truth_.orientation_wxyz);
     publisher_.publishTruth(truth_);
+    if (options_.worldFromCamera) {
+      const Pose& c = *options_.worldFromCamera;
+      Pose world;
+      world.orientation = c.orientation * t.pose.orientation;
+      world.positionM = c.orientation * t.pose.positionM + c.positionM;
+      copyPose(world, truth_.position_m, truth_.orientation_wxyz);
+      publisher_.publishWorldTruth(truth_);
+    }
   }
 }
 
@@ -104,8 +112,8 @@ void Pipeline::publishObservations(const FrameView& frame) {
     if (!publishable(obs, options_.maxReprojectionPx)) continue;
     ++intervalFound_[i];
     pose_.sequence = static_cast<int64_t>(frame.sequence);
-    pose_.exposure_utime = frame.exposureUtime;
-    pose_.available_utime = frame.availableUtime;
+    pose_.exposure_utime = frame.exposureUtime + options_.clockOffsetUs;
+    pose_.available_utime = frame.availableUtime + options_.clockOffsetUs;
     pose_.target_id = obs.targetId;
     pose_.target_kind = static_cast<int8_t>(obs.kind);
     copyPose(obs.pose, pose_.position_m, pose_.orientation_wxyz);
@@ -120,12 +128,13 @@ void Pipeline::publishObservations(const FrameView& frame) {
     pose_.tag_count = obs.tagCount;
     for (int k = 0; k < lcmt_pose::MAX_TAGS; ++k)
       pose_.tag_ids[k] = k < obs.tagCount ? obs.tagIds[static_cast<std::size_t>(k)] : 0;
-    pose_.publish_utime = monotonicUtime();
+    const int64_t publishUtime = monotonicUtime();
+    pose_.publish_utime = publishUtime + options_.clockOffsetUs;
     pose_.publish_wall_utime = wallUtime();
     if (publisher_.publishPose(pose_) == 0) {
       ++posesPublished_;
       ++intervalPoses_;
-      latency_.record(pose_.publish_utime - frame.availableUtime);
+      latency_.record(publishUtime - frame.availableUtime);
     }
   }
 }
@@ -134,7 +143,7 @@ void Pipeline::publishStatusIfDue(int64_t nowUtime, bool force) {
   const int64_t interval = nowUtime - intervalStartUtime_;
   if (!force && interval < options_.statusPeriodUs) return;
   const SourceCounters c = source_.counters();
-  status_.utime = nowUtime;
+  status_.utime = nowUtime + options_.clockOffsetUs;
   status_.wall_utime = wallUtime();
   status_.state = state_;
   status_.interval_us = interval;

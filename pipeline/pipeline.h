@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "capture/frame_source.h"
@@ -23,6 +24,12 @@ struct PipelineOptions {
   uint16_t cameraId = 0;
   int64_t statusPeriodUs = 1000000;
   double maxReprojectionPx = 1.0;  ///< poses above this RMS are withheld, not published
+  /// Added to every CLOCK_MONOTONIC stamp published (poses, status, truth), microseconds: a
+  /// simulated host whose clock is offset from the master's. Latency is measured without it.
+  int64_t clockOffsetUs = 0;
+  /// Set (synthetic cameras placed in a world): each frame's truth is published a second time,
+  /// composed as worldFromCamera * cameraFromTarget, with Publisher::publishWorldTruth.
+  std::optional<Pose> worldFromCamera;
 };
 
 /// One camera's pipeline. Everything it needs per frame (messages, the track result, latency

@@ -136,6 +136,13 @@ int SimSource::start() {
   outstanding_ = 0;
   sequence_ = 0;
   startUtime_ = monotonicUtime();
+  firstFrame_ = 0;
+  if (config_.monotonicTimeBase) {
+    // Sequence n is grid frame firstFrame_ + n, due at its time on the clock itself.
+    firstFrame_ =
+        static_cast<uint64_t>(std::ceil(static_cast<double>(startUtime_) * config_.fps / 1e6));
+    startUtime_ = 0;
+  }
   streaming_ = true;
   return 0;
 }
@@ -147,7 +154,8 @@ void SimSource::stop() {
 }
 
 int64_t SimSource::dueUtime(uint64_t sequence) const {
-  return startUtime_ + std::llround(static_cast<double>(sequence) * 1e6 / config_.fps);
+  return startUtime_ +
+         std::llround(static_cast<double>(firstFrame_ + sequence) * 1e6 / config_.fps);
 }
 
 int SimSource::dequeue(FrameView& frame, int timeoutMs) {
@@ -162,8 +170,9 @@ int SimSource::dequeue(FrameView& frame, int timeoutMs) {
     if (now >= dueUtime(sequence_ + 1)) {
       // The caller fell behind by a whole frame: like a camera, expose the frame whose slot is
       // current and count the skipped ones.
-      const auto latest = static_cast<uint64_t>(
-          std::floor(static_cast<double>(now - startUtime_) * config_.fps / 1e6));
+      const auto latest = static_cast<uint64_t>(std::floor(static_cast<double>(now - startUtime_) *
+                                                           config_.fps / 1e6)) -
+                          firstFrame_;
       if (latest > sequence_) {
         counters_.dropped += latest - sequence_;
         sequence_ = latest;
@@ -192,7 +201,8 @@ int SimSource::dequeue(FrameView& frame, int timeoutMs) {
   }
   if (slot == nullptr) return -EBUSY;  // unreachable: the ring has one more slot than callers hold
 
-  const double tSeconds = static_cast<double>(sequence_) / config_.fps;
+  const double tSeconds = config_.monotonicTimeBase ? static_cast<double>(exposureUtime) * 1e-6
+                                                    : static_cast<double>(sequence_) / config_.fps;
   const auto count = static_cast<uint32_t>(config_.targets.size());
   slot->truth.count = count;
   scene_.count = 0;
@@ -202,6 +212,10 @@ int SimSource::dequeue(FrameView& frame, int timeoutMs) {
     const Pose pose = t.trajectory->at(tSeconds);
     slot->truth.targets[i].targetId = t.id;
     slot->truth.targets[i].pose = pose;
+    if (t.hiddenToS > t.hiddenFromS) {
+      const double tIn = t.hiddenPeriodS > 0 ? std::fmod(tSeconds, t.hiddenPeriodS) : tSeconds;
+      if (tIn >= t.hiddenFromS && tIn < t.hiddenToS) continue;
+    }
     if (t.kind == TargetKind::kTaggedObject) {
       rc = appendTaggedObject(scene_, t.id, t.layout, pose);
       continue;

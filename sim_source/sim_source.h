@@ -17,7 +17,8 @@
 namespace edgetrack {
 
 /// A FrameSource that renders its frames (see Renderer) and attaches each target's true pose.
-/// Frame n shows every target at its trajectory's pose at t = n / fps seconds. Targets are
+/// Frame n shows every target at its trajectory's pose at t = n / fps seconds (or, with
+/// Config::monotonicTimeBase, at its CLOCK_MONOTONIC exposure time). Targets are
 /// checkerboards, single AprilTags and tagged objects (sets of tags, e.g. a cube), in any mix.
 ///
 /// Threading: start() creates an EGL context and dequeue() renders with it; call start(),
@@ -48,6 +49,12 @@ class SimSource final : public FrameSource {
     /// it); drawn by appendTaggedObject().
     TagLayout layout;
     std::shared_ptr<const Trajectory> trajectory;  ///< required; may be shared between targets
+    /// Not drawn (its truth still attached) while the simulated time modulo hiddenPeriodS lies
+    /// in [hiddenFromS, hiddenToS): a stretch hidden from this camera, as an occluder would hide
+    /// it. hiddenToS <= hiddenFromS: never hidden. hiddenPeriodS <= 0: the times are absolute.
+    double hiddenFromS = 0;
+    double hiddenToS = 0;
+    double hiddenPeriodS = 0;
   };
 
   struct Config {
@@ -61,6 +68,11 @@ class SimSource final : public FrameSource {
     /// passed while the caller was busy is skipped and counted as dropped (a sequence gap).
     /// false: render each frame as soon as it is asked for, never dropping.
     bool realtime = true;
+    /// false: frame n shows the scene at t = n / fps (time 0 at start()). true: frames are
+    /// exposed on the grid k / fps of CLOCK_MONOTONIC (realtime) and each shows the scene at its
+    /// exposure time in seconds, so sources started at different moments on one clock show the
+    /// same scene at the same instant; sequence numbers still count from 0.
+    bool monotonicTimeBase = false;
     Background background;
     Light light;
     Material material;
@@ -119,6 +131,7 @@ class SimSource final : public FrameSource {
   uint64_t sequence_ = 0;
   int outstanding_ = 0;
   int64_t startUtime_ = 0;
+  uint64_t firstFrame_ = 0;  ///< monotonicTimeBase: the grid index k of sequence 0
   SourceCounters counters_;
   std::array<char, 512> lastError_{};  // fixed so a failing dequeue() need not allocate
 };

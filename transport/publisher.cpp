@@ -65,4 +65,11 @@ int Publisher::publishTruth(const lcmt_truth& msg) {
   return rc;
 }
 
+int Publisher::publishWorldTruth(const lcmt_truth& msg) {
+  if (msg.camera_id != cameraId_) return fail(-EINVAL);
+  const int rc = encodeAndPublish(channels_.worldTruth, msg, truthBuffer_);
+  if (rc == 0) ++stats_.truthPublished;
+  return rc;
+}
+
 }  // namespace edgetrack

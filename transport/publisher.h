@@ -18,6 +18,8 @@ struct PublisherChannels {
   std::string pose = "EDGETRACK_POSE";
   std::string status = "EDGETRACK_STATUS";
   std::string truth = "EDGETRACK_TRUTH";
+  /// lcmt_truth in the world frame (a synthetic camera placed in a world); see publishWorldTruth.
+  std::string worldTruth = "EDGETRACK_WORLD_TRUTH";
 };
 
 struct PublisherStats {
@@ -51,6 +53,10 @@ class Publisher {
   int publishStatus(const lcmt_status& msg);
   /// Publishes on the truth channel. @return 0; -EINVAL for another camera's truth; -errno.
   int publishTruth(const lcmt_truth& msg);
+  /// Publishes on the world truth channel: the same message, its pose the target's in the world
+  /// frame (worldFromCamera * cameraFromTarget). Counted with truthPublished. @return as
+  /// publishTruth.
+  int publishWorldTruth(const lcmt_truth& msg);
 
   const PublisherStats& stats() const { return stats_; }
   const PublisherChannels& channels() const { return channels_; }

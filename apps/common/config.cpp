@@ -19,6 +19,7 @@
 
 #include "apps/common/tag_layout_file.h"
 #include "common/toml_reader.h"
+#include "fusion/extrinsics.h"
 
 #include "tracker/board.h"
 #include "transport/lcm_url.h"
@@ -33,7 +34,7 @@ constexpr std::size_t kMaxConfigTargets = 16;
 // LCM_MAX_CHANNEL_NAME_LENGTH in lcm.h.
 constexpr std::size_t kMaxLcmChannelBytes = 63;
 
-void readSim(TableReader& r, SimSourceConfig& s) {
+void readSim(TableReader& r, const std::string& file, int cameraId, SimSourceConfig& s) {
   r.getInt("width", s.width, 16, 16384);
   r.getInt("height", s.height, 16, 16384);
   r.getDouble("vertical_fov_deg", s.verticalFovDeg, 1.0, 170.0);
@@ -53,6 +54,27 @@ void readSim(TableReader& r, SimSourceConfig& s) {
   r.getDouble("offset_y_m", s.offsetYM, -100.0, 100.0);
   r.getInt("frames", s.frames, 0, INT64_MAX);
   r.getString("background", s.background, {"sky", "flat"});
+  r.getString("time_base", s.timeBase, {"start", "monotonic"});
+  r.getDouble("clock_offset_ms", s.clockOffsetMs, -1e9, 1e9);
+  r.getString("extrinsics", s.extrinsicsPath);
+  if (const toml::value* v = r.find("extrinsics")) {
+    if (s.extrinsicsPath.empty()) r.fail(*v, "extrinsics", "must not be empty");
+    if (std::filesystem::path(s.extrinsicsPath).is_relative()) {
+      s.extrinsicsPath = (std::filesystem::path(file).parent_path() / s.extrinsicsPath)
+                             .lexically_normal()
+                             .string();
+    }
+    std::string error;
+    const std::optional<Extrinsics> e = loadExtrinsicsFile(s.extrinsicsPath, &error);
+    if (!e) r.fail(*v, "extrinsics", error);
+    // The same file is the fuser's: one naming another camera is a copy-paste slip.
+    if (e->cameraId != cameraId) {
+      r.fail(*v, "extrinsics",
+             fmt::format("{} is camera {}'s, but [daemon] camera_id is {}", s.extrinsicsPath,
+                         e->cameraId, cameraId));
+    }
+    s.worldFromCamera = e->worldFromCamera;
+  }
   r.finish();
 }
 
@@ -211,6 +233,12 @@ std::vector<TargetConfig> readTarget(TableReader& r, const toml::value& at,
   r.getInt("id", t.id, 0, 65535);
   r.getString("kind", t.kind, {"checkerboard", "apriltag", "tag_bundle"});
   r.getArray("sim_offset_m", t.simOffsetM, -100.0, 100.0);
+  r.getArray("sim_hidden_s", t.simHiddenS, 0.0, 1e6);
+  if (t.simHiddenS[1] < t.simHiddenS[0]) {
+    r.fail(*r.find("sim_hidden_s"), "sim_hidden_s",
+           fmt::format("must be [from, to] with from <= to, got [{}, {}]", t.simHiddenS[0],
+                       t.simHiddenS[1]));
+  }
   int lastTagId = 0;
   if (t.kind == "checkerboard") {
     readCheckerboard(r, at, t);
@@ -310,7 +338,7 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
     }
     if (const toml::value* sim = r.find("sim")) {
       TableReader s(*sim, "source.sim", file);
-      readSim(s, c.sim);
+      readSim(s, file, c.cameraId, c.sim);
     }
     if (c.source == SourceKind::kV4l2) {
       const toml::value* v = r.find("v4l2");
@@ -361,16 +389,19 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
     r.getString("pose_channel", c.lcm.poseChannel);
     r.getString("status_channel", c.lcm.statusChannel);
     r.getString("truth_channel", c.lcm.truthChannel);
-    for (const char* key : {"pose_channel", "status_channel", "truth_channel"}) {
+    r.getString("world_truth_channel", c.lcm.worldTruthChannel);
+    for (const char* key :
+         {"pose_channel", "status_channel", "truth_channel", "world_truth_channel"}) {
       if (const toml::value* v = r.find(key); v && v->as_string().str.empty())
         r.fail(*v, key, "must not be empty");
     }
     // LCM refuses to publish on a longer name, and two message types on one channel would be
     // decoded as each other by every subscriber.
-    const std::array<std::pair<const char*, const std::string*>, 3> channels{
+    const std::array<std::pair<const char*, const std::string*>, 4> channels{
         {{"pose_channel", &c.lcm.poseChannel},
          {"status_channel", &c.lcm.statusChannel},
-         {"truth_channel", &c.lcm.truthChannel}}};
+         {"truth_channel", &c.lcm.truthChannel},
+         {"world_truth_channel", &c.lcm.worldTruthChannel}}};
     for (std::size_t i = 0; i < channels.size(); ++i) {
       const auto& [key, name] = channels[i];
       const toml::value* v = r.find(key);
@@ -455,6 +486,15 @@ std::string formatConfig(const DaemonConfig& c) {
         s.width, s.height, s.verticalFovDeg, s.fps, s.realtime, s.motion, s.distanceM,
         s.depthAmplitudeM, s.lateralAmplitudeM, s.maxTiltDeg, s.maxRollDeg, s.periodS, s.rollDeg,
         s.pitchDeg, s.yawDeg, s.offsetXM, s.offsetYM, s.frames, s.background);
+  if (c.source == SourceKind::kSim &&
+      (!s.extrinsicsPath.empty() || s.timeBase != "start" || s.clockOffsetMs != 0)) {
+    // Written only when used, so the default configuration prints as before.
+    out.resize(out.size() - 1);
+    out += fmt::format("time_base = \"{}\"\nclock_offset_ms = {}\n", s.timeBase, s.clockOffsetMs);
+    if (!s.extrinsicsPath.empty())
+      out += fmt::format("extrinsics = {}\n", quoted(s.extrinsicsPath));
+    out += "\n";
+  }
   for (const TargetConfig& t : c.targets) {
     out += fmt::format("[[target]]\nid = {}\nkind = \"{}\"\n", t.id, t.kind);
     if (t.kind == "checkerboard") {
@@ -474,6 +514,9 @@ std::string formatConfig(const DaemonConfig& c) {
       out += fmt::format("sim_offset_m = [{}, {}, {}]\n", t.simOffsetM[0], t.simOffsetM[1],
                          t.simOffsetM[2]);
     }
+    if (t.simHiddenS[1] > t.simHiddenS[0]) {
+      out += fmt::format("sim_hidden_s = [{}, {}]\n", t.simHiddenS[0], t.simHiddenS[1]);
+    }
     out += "\n";
   }
   const AprilTagConfig& a = c.apriltag;
@@ -488,6 +531,9 @@ std::string formatConfig(const DaemonConfig& c) {
       "[lcm]\nurl = \"{}\"\npose_channel = \"{}\"\nstatus_channel = \"{}\"\ntruth_channel = "
       "\"{}\"\n",
       c.lcm.url, c.lcm.poseChannel, c.lcm.statusChannel, c.lcm.truthChannel);
+  if (c.lcm.worldTruthChannel != LcmConfig{}.worldTruthChannel) {
+    out += fmt::format("world_truth_channel = \"{}\"\n", c.lcm.worldTruthChannel);
+  }
   return out;
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/pose.h"
 #include "common/tag_layout.h"
 #include "tracker/checkerboard_tracker.h"
 
@@ -32,6 +33,19 @@ struct SimSourceConfig {
   double offsetXM = 0, offsetYM = 0;             ///< static: board centre off the optical axis
   uint64_t frames = 0;                           ///< stop after this many frames; 0 = never
   std::string background = "sky";                ///< "sky" or "flat"
+  /// An extrinsics file (fusion/extrinsics.h) placing this camera in a world; resolved relative
+  /// to the configuration file. Empty: no world, the paths are in the camera frame (the default).
+  /// Set: the paths are in the world frame, each target is rendered at
+  /// inverse(worldFromCamera) * worldFromTarget, and world-frame truth is published as well.
+  std::string extrinsicsPath;
+  std::optional<Pose> worldFromCamera;  ///< as read from extrinsicsPath
+  /// "start": simulated time 0 is the daemon's first frame (the default). "monotonic": frames are
+  /// exposed on the grid k / fps of CLOCK_MONOTONIC and show the scene at t = their exposure in
+  /// seconds, so daemons on one machine's clock show the same world at the same instant.
+  std::string timeBase = "start";
+  /// Added to every CLOCK_MONOTONIC stamp the daemon publishes (poses, status, truth), to act a
+  /// host whose clock is offset from the master's; milliseconds. Rendering is not shifted.
+  double clockOffsetMs = 0;
 };
 
 /// [source.v4l2]: a V4L2 camera (USB webcams, most CSI bridges with a V4L2 driver).
@@ -96,6 +110,10 @@ struct TargetConfig {
   /// Synthetic source only: added to the target's position on the scripted or static path
   /// (camera frame, metres), so several targets can be shown side by side.
   std::array<double, 3> simOffsetM{};
+  /// Synthetic source only: the target is not drawn (its truth still published) while the
+  /// simulated time modulo [source.sim] period_s lies in [first, second): hidden from this camera
+  /// for a stretch, as an occluder would. Equal values: never hidden.
+  std::array<double, 2> simHiddenS{};
 };
 
 /// [apriltag]: libapriltag's detector settings and edgetrack's filters, for every tag family in
@@ -122,6 +140,8 @@ struct LcmConfig {
   std::string poseChannel = "EDGETRACK_POSE";
   std::string statusChannel = "EDGETRACK_STATUS";
   std::string truthChannel = "EDGETRACK_TRUTH";  ///< ground truth, synthetic sources only
+  /// Ground truth in the world frame, synthetic source with [source.sim] extrinsics only.
+  std::string worldTruthChannel = "EDGETRACK_WORLD_TRUTH";
 };
 
 struct DaemonConfig {

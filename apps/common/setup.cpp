@@ -49,6 +49,20 @@ class OffsetTrajectory final : public Trajectory {
   Eigen::Vector3d offsetM_;
 };
 
+// A world-frame path seen from a camera placed in that world: cameraFromWorld * worldFromTarget.
+class CameraFromWorldTrajectory final : public Trajectory {
+ public:
+  CameraFromWorldTrajectory(std::shared_ptr<const Trajectory> inWorld, const Pose& worldFromCamera)
+      : inWorld_(std::move(inWorld)), cameraFromWorld_(worldFromCamera.isometry().inverse()) {}
+  Pose at(double tSeconds) const override {
+    return Pose::fromIsometry(cameraFromWorld_ * inWorld_->at(tSeconds).isometry());
+  }
+
+ private:
+  std::shared_ptr<const Trajectory> inWorld_;
+  Eigen::Isometry3d cameraFromWorld_;
+};
+
 // The configured motion of a target whose point `pivot` (target frame) should follow the path:
 // a board's centre, a tag's or an object's origin.
 std::shared_ptr<const Trajectory> trajectoryOf(const SimSourceConfig& s,
@@ -74,8 +88,14 @@ std::shared_ptr<const Trajectory> trajectoryOf(const SimSourceConfig& s,
     p.periodS = s.periodS;
     path = std::make_shared<ScriptedTrajectory>(p);
   }
-  if (offset == std::array<double, 3>{}) return path;
-  return std::make_shared<OffsetTrajectory>(path, Eigen::Vector3d(offset[0], offset[1], offset[2]));
+  if (offset != std::array<double, 3>{}) {
+    path =
+        std::make_shared<OffsetTrajectory>(path, Eigen::Vector3d(offset[0], offset[1], offset[2]));
+  }
+  // With a camera pose the path above is the world's (the offset too), seen from the camera.
+  if (s.worldFromCamera)
+    path = std::make_shared<CameraFromWorldTrajectory>(path, *s.worldFromCamera);
+  return path;
 }
 
 PixelFormat pixelFormatOf(const std::string& fourcc) {
@@ -243,6 +263,7 @@ std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, st
   sc.fps = s.fps;
   sc.realtime = s.realtime;
   sc.frameLimit = s.frames;
+  sc.monotonicTimeBase = s.timeBase == "monotonic";
   sc.background = s.background == "flat" ? Background::flat(0.5f, 0.5f, 0.5f) : Background::sky();
   std::vector<std::unique_ptr<TargetTracker>> targets;
   if (!makeTargetTrackers(config, targets, parts->tagDetectors, error)) return nullptr;
@@ -262,6 +283,9 @@ std::unique_ptr<PipelineParts> buildPipelineParts(const DaemonConfig& config, st
       st.layout = t.layout;
       st.trajectory = trajectoryOf(s, Eigen::Vector3d::Zero(), t.simOffsetM);
     }
+    st.hiddenFromS = t.simHiddenS[0];
+    st.hiddenToS = t.simHiddenS[1];
+    st.hiddenPeriodS = s.motion == "scripted" ? s.periodS : 0.0;
     sc.targets.push_back(std::move(st));
   }
   if (camera) {

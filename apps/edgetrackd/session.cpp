@@ -2,6 +2,7 @@
 // One running configuration of the daemon: source, tracker, LCM bus, publisher and pipeline.
 #include "apps/edgetrackd/session.h"
 
+#include <cmath>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -27,12 +28,17 @@ std::unique_ptr<Session> Session::start(const DaemonConfig& config,
   }
   s->publisher_ = std::make_unique<Publisher>(
       *s->bus_,
-      PublisherChannels{config.lcm.poseChannel, config.lcm.statusChannel, config.lcm.truthChannel},
+      PublisherChannels{config.lcm.poseChannel, config.lcm.statusChannel, config.lcm.truthChannel,
+                        config.lcm.worldTruthChannel},
       config.cameraId);
   PipelineOptions options;
   options.cameraId = config.cameraId;
   options.statusPeriodUs = static_cast<int64_t>(config.statusPeriodS * 1e6);
   options.maxReprojectionPx = config.maxReprojectionPx;
+  if (config.source == SourceKind::kSim) {
+    options.clockOffsetUs = std::llround(config.sim.clockOffsetMs * 1e3);
+    options.worldFromCamera = config.sim.worldFromCamera;
+  }
   s->pipeline_ =
       std::make_unique<Pipeline>(*s->parts_->source, *s->parts_->tracker, *s->publisher_, options);
   s->pipeline_->setTagDetectors(&s->parts_->tagDetectors);
