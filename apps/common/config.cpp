@@ -41,7 +41,7 @@ void readSim(TableReader& r, const std::string& file, int cameraId, SimSourceCon
   r.getDouble("fps", s.fps, 0.0, 100000.0, true);
   r.getBool("realtime", s.realtime);
   r.getString("motion", s.motion, {"scripted", "static"});
-  r.getDouble("distance_m", s.distanceM, 0.0, 100.0, true);
+  r.getDouble("distance_m", s.distanceM, 0.0, 100.0);
   r.getDouble("depth_amplitude_m", s.depthAmplitudeM, 0.0, 100.0);
   r.getDouble("lateral_amplitude_m", s.lateralAmplitudeM, 0.0, 10.0);
   r.getDouble("max_tilt_deg", s.maxTiltDeg, 0.0, 89.0);
@@ -74,6 +74,10 @@ void readSim(TableReader& r, const std::string& file, int cameraId, SimSourceCon
                          e->cameraId, cameraId));
     }
     s.worldFromCamera = e->worldFromCamera;
+  }
+  // In a camera's frame a path through its centre cannot be seen; in a world it is the origin.
+  if (const toml::value* v = r.find("distance_m"); v && s.distanceM <= 0 && !s.worldFromCamera) {
+    r.fail(*v, "distance_m", "must be > 0 (0 only with extrinsics: the world's origin)");
   }
   r.finish();
 }
