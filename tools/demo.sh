@@ -4,8 +4,12 @@
 # publishing over LCM, while `edgetrack monitor` prints each pose, the rate, the latency and the
 # error against ground truth. Runs inside a private network namespace (see README).
 #   DEMO_SECONDS=0 bash tools/demo.sh   runs until Ctrl-C
+#   DEMO_CELL=1 bash tools/demo.sh      the 3-camera cell and the fuser instead (tools/demo-cell.sh)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+if [ "${DEMO_CELL:-0}" = 1 ]; then
+  exec bash "$root/tools/demo-cell.sh"
+fi
 build=${EDGETRACK_BUILD_DIR:-$root/build}
 seconds=${DEMO_SECONDS:-20}
 config=${DEMO_CONFIG:-$root/config/demo.toml}

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -49,6 +50,9 @@ struct MonitorOptions {
   // edgetrack-fuser's outputs ([output] of config/fuser.toml).
   std::string fusedChannel = "EDGETRACK_FUSED";
   std::string fusionStatusChannel = "EDGETRACK_FUSION_STATUS";
+  // lcmt_truth in the world frame (a synthetic camera with [source.sim] extrinsics): fused
+  // targets are compared with it. Empty: no fused error.
+  std::string worldTruthChannel;
   long count = 0;       // stop after this many poses; 0 = run until interrupted
   double timeoutS = 0;  // give up after this long; 0 = never
   bool json = false;
@@ -118,7 +122,8 @@ class Monitor {
         sub(o_.statusChannel, &Monitor::onStatus) < 0 ||
         sub(o_.truthChannel, &Monitor::onTruth) < 0 ||
         sub(o_.fusedChannel, &Monitor::onFused) < 0 ||
-        sub(o_.fusionStatusChannel, &Monitor::onFusionStatus) < 0) {
+        sub(o_.fusionStatusChannel, &Monitor::onFusionStatus) < 0 ||
+        (!o_.worldTruthChannel.empty() && sub(o_.worldTruthChannel, &Monitor::onWorldTruth) < 0)) {
       std::fprintf(stderr, "edgetrack monitor: cannot subscribe\n");
       return kExitRuntime;
     }
@@ -185,6 +190,46 @@ class Monitor {
     e.sequence = t.sequence;
     e.targetId = t.target_id;
     e.pose = poseOf(t.position_m, t.orientation_wxyz);
+  }
+
+  // World truth, stamped on its camera's host clock; matched to a fused state on the master's
+  // clock through the fuser's estimate of that camera's offset (its latest status).
+  struct WorldTruthEntry {
+    int64_t exposureUtime = 0;
+    int32_t cameraId = -1;
+    int32_t targetId = -1;
+    Pose pose;
+  };
+
+  void onWorldTruth(const uint8_t* data, std::size_t size) {
+    lcmt_truth t{};
+    if (decode(data, size, &t) < 0) {
+      ++malformed_;
+      return;
+    }
+    WorldTruthEntry& e = worldTruths_[worldTruthNext_++ % worldTruths_.size()];
+    e.exposureUtime = t.exposure_utime;
+    e.cameraId = t.camera_id;
+    e.targetId = t.target_id;
+    e.pose = poseOf(t.position_m, t.orientation_wxyz);
+  }
+
+  // The world truth of targetId at masterUtime (within 2 ms), or nullptr.
+  const WorldTruthEntry* findWorldTruth(int64_t masterUtime, int32_t targetId) const {
+    const WorldTruthEntry* best = nullptr;
+    double bestGap = 2000;
+    for (const WorldTruthEntry& e : worldTruths_) {
+      if (e.targetId != targetId) continue;
+      const auto offset = clockOffsetsUs_.find(e.cameraId);
+      if (offset == clockOffsetsUs_.end()) continue;
+      const double gap =
+          std::abs(static_cast<double>(e.exposureUtime) + offset->second - masterUtime);
+      if (gap < bestGap) {
+        bestGap = gap;
+        best = &e;
+      }
+    }
+    return best;
   }
 
   const TruthEntry* findTruth(int64_t sequence, int32_t targetId) const {
@@ -282,6 +327,22 @@ class Monitor {
     if (o_.quiet) return;
     std::vector<int32_t> cameras(f.camera_ids,
                                  f.camera_ids + std::clamp<int>(f.num_cameras, 0, 16));
+    // A state at its measurement's exposure is compared with the world truth of that instant.
+    const WorldTruthEntry* truth =
+        (f.flags & lcmt_fused_target::FLAG_PREDICTED) == 0 && f.utime == f.measurement_utime
+            ? findWorldTruth(f.utime, f.target_id)
+            : nullptr;
+    double posErrMm = 0;
+    double angErrDeg = 0;
+    if (truth != nullptr) {
+      const Pose fusedPose = poseOf(f.position_m, f.orientation_wxyz);
+      posErrMm = (fusedPose.positionM - truth->pose.positionM).norm() * 1e3;
+      angErrDeg = rotationAngleBetween(fusedPose.orientation, truth->pose.orientation) * kRadToDeg;
+      if (f.state == lcmt_fused_target::STATE_TRACKING) {
+        fusedPosErrorsMm_.push_back(posErrMm);
+        fusedAngErrorsDeg_.push_back(angErrDeg);
+      }
+    }
     if (o_.json) {
       printJson({{"type", "fused"},
                  {"sequence", f.sequence},
@@ -299,18 +360,23 @@ class Monitor {
                  {"position_sigma_m",
                   {std::sqrt(f.pose_covariance[0]), std::sqrt(f.pose_covariance[7]),
                    std::sqrt(f.pose_covariance[14])}},
-                 {"camera_ids", cameras}});
+                 {"camera_ids", cameras},
+                 {"error_mm", truth != nullptr ? nlohmann::json(posErrMm) : nlohmann::json()},
+                 {"error_deg", truth != nullptr ? nlohmann::json(angErrDeg) : nlohmann::json()}});
     } else {
+      const std::string err =
+          truth != nullptr ? fmt::format("  err {:7.4f} mm {:6.4f} deg", posErrMm, angErrDeg) : "";
       std::string ids;
       for (const int32_t id : cameras) ids += fmt::format("{}{}", ids.empty() ? "" : ",", id);
       std::printf(
           "fused   #%-6lld target %d  %-8s world xyz [%8.3f %8.3f %8.3f] mm  v [%7.1f %7.1f "
-          "%7.1f] mm/s  sigma %.3f mm  cameras [%s]%s\n",
+          "%7.1f] mm/s  sigma %.3f mm  cameras [%s]%s%s\n",
           static_cast<long long>(f.sequence), f.target_id, fusedStateName(f.state),
           f.position_m[0] * 1e3, f.position_m[1] * 1e3, f.position_m[2] * 1e3,
           f.velocity_mps[0] * 1e3, f.velocity_mps[1] * 1e3, f.velocity_mps[2] * 1e3,
           std::sqrt(f.pose_covariance[0] + f.pose_covariance[7] + f.pose_covariance[14]) * 1e3,
-          ids.c_str(), (f.flags & lcmt_fused_target::FLAG_STATE_CHANGE) ? "  (state change)" : "");
+          ids.c_str(), err.c_str(),
+          (f.flags & lcmt_fused_target::FLAG_STATE_CHANGE) ? "  (state change)" : "");
     }
     std::fflush(stdout);
   }
@@ -323,9 +389,12 @@ class Monitor {
       return;
     }
     lastStatusUtime_ = monotonicUtime();
-    if (o_.quiet) return;
     const int cameras = std::clamp<int>(s.num_cameras, 0, lcmt_fusion_status::MAX_CAMERAS);
     const int targets = std::clamp<int>(s.num_targets, 0, lcmt_fusion_status::MAX_TARGETS);
+    for (int i = 0; i < cameras; ++i) {
+      if (s.clock_valid[i]) clockOffsetsUs_[s.camera_id[i]] = s.clock_offset_us[i];
+    }
+    if (o_.quiet) return;
     if (o_.json) {
       nlohmann::json cams = nlohmann::json::array();
       for (int i = 0; i < cameras; ++i) {
@@ -460,6 +529,16 @@ class Monitor {
     double rmsPos = 0;
     for (double e : posErrorsMm_) rmsPos += e * e;
     rmsPos = posErrorsMm_.empty() ? 0 : std::sqrt(rmsPos / posErrorsMm_.size());
+    double fusedRms = 0;
+    for (double e : fusedPosErrorsMm_) fusedRms += e * e;
+    fusedRms = fusedPosErrorsMm_.empty() ? 0 : std::sqrt(fusedRms / fusedPosErrorsMm_.size());
+    const double fusedMax = fusedPosErrorsMm_.empty() ? 0
+                                                      : *std::max_element(fusedPosErrorsMm_.begin(),
+                                                                          fusedPosErrorsMm_.end());
+    const double fusedAngMax =
+        fusedAngErrorsDeg_.empty()
+            ? 0
+            : *std::max_element(fusedAngErrorsDeg_.begin(), fusedAngErrorsDeg_.end());
     const double seconds = lastUtime_ > firstUtime_ ? (lastUtime_ - firstUtime_) / 1e6 : 0;
     const double rate = seconds > 0 ? (poses_ - 1) / seconds : 0;
 
@@ -488,6 +567,10 @@ class Monitor {
                  {"position_error_max_mm", maxPos},
                  {"angle_error_max_deg", maxAng},
                  {"fused", fused_},
+                 {"fused_matched", fusedPosErrorsMm_.size()},
+                 {"fused_position_error_rms_mm", fusedRms},
+                 {"fused_position_error_max_mm", fusedMax},
+                 {"fused_angle_error_max_deg", fusedAngMax},
                  {"malformed", malformed_},
                  {"ok", failures.empty()}});
     } else {
@@ -498,6 +581,12 @@ class Monitor {
           poses_, posErrorsMm_.size(), rate, percentile(latenciesMs_, 50),
           percentile(latenciesMs_, 99), percentile(latenciesMs_, 100), rmsPos, maxPos, maxAng,
           malformed_);
+      if (!o_.worldTruthChannel.empty()) {
+        std::printf(
+            "fused   %ld fused targets (%zu tracking with world truth); position error rms %.4f "
+            "mm max %.4f mm; angle error max %.4f deg\n",
+            fused_, fusedPosErrorsMm_.size(), fusedRms, fusedMax, fusedAngMax);
+      }
     }
     for (const std::string& f : failures)
       std::fprintf(stderr, "edgetrack monitor: check failed: %s\n", f.c_str());
@@ -521,6 +610,11 @@ class Monitor {
   std::vector<double> latenciesMs_;
   std::vector<double> posErrorsMm_;
   std::vector<double> angErrorsDeg_;
+  std::array<WorldTruthEntry, 256> worldTruths_{};
+  std::size_t worldTruthNext_ = 0;
+  std::map<int32_t, double> clockOffsetsUs_;  ///< camera id -> master minus host, microseconds
+  std::vector<double> fusedPosErrorsMm_;
+  std::vector<double> fusedAngErrorsDeg_;
 };
 
 }  // namespace
@@ -540,6 +634,9 @@ CommandRunner addMonitorCommand(CLI::App& app) {
   sub->add_option("--fusion-status-channel", options->fusionStatusChannel,
                   "edgetrack-fuser's status")
       ->capture_default_str();
+  sub->add_option("--world-truth-channel", options->worldTruthChannel,
+                  "world-frame truth of a synthetic camera placed in a world ([lcm] "
+                  "world_truth_channel): fused targets get their error against it");
   sub->add_option("-n,--count", options->count, "exit after this many poses (0: never)");
   sub->add_option("--timeout", options->timeoutS, "exit after this many seconds (0: never)");
   sub->add_flag("--json", options->json, "one JSON object per line");
