@@ -195,6 +195,89 @@ TEST(ConfigTest, CalibrationPathIsRelativeToTheConfigFile) {
   EXPECT_EQ(dut_->calibrationPath, "/etc/edgetrack/cam.yaml");
 }
 
+// --- [source.sim]: a camera placed in a world ---
+
+std::string writeExtrinsics(const std::filesystem::path& dir, int cameraId) {
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "cam.yaml") << "%YAML:1.0\n---\ncamera_id: " << cameraId
+                                  << "\ndate: \"2026-01-01\"\nmethod: \"test\"\n"
+                                     "position_m: [ 0.5, 0., -1. ]\n"
+                                     "orientation_wxyz: [ 1., 0., 0., 0. ]\n";
+  return (dir / "config.toml").string();
+}
+
+constexpr const char* kWorld = R"(
+[daemon]
+camera_id = 2
+[source]
+kind = "sim"
+[source.sim]
+extrinsics = "cam.yaml"
+time_base = "monotonic"
+clock_offset_ms = 50
+distance_m = 0
+[[target]]
+id = 1
+sim_hidden_s = [3, 6]
+[lcm]
+world_truth_channel = "W2"
+)";
+
+TEST(ConfigSimWorldTest, ReadsTheCameraPoseTimeBaseOffsetAndHiddenStretch) {
+  const auto dir = std::filesystem::path(::testing::TempDir()) / "config_world";
+  const std::string path = writeExtrinsics(dir, 2);
+  std::string error;
+  const auto dut_ = parseConfig(kWorld, path, &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_EQ(dut_->sim.extrinsicsPath, (dir / "cam.yaml").string());
+  ASSERT_TRUE(dut_->sim.worldFromCamera.has_value());
+  EXPECT_DOUBLE_EQ(dut_->sim.worldFromCamera->positionM.x(), 0.5);
+  EXPECT_EQ(dut_->sim.timeBase, "monotonic");
+  EXPECT_DOUBLE_EQ(dut_->sim.clockOffsetMs, 50);
+  EXPECT_DOUBLE_EQ(dut_->targets[0].simHiddenS[1], 6);
+  EXPECT_EQ(dut_->lcm.worldTruthChannel, "W2");
+  const auto back = parseConfig(formatConfig(*dut_), path, &error);
+  ASSERT_TRUE(back.has_value()) << error << "\n" << formatConfig(*dut_);
+  EXPECT_EQ(back->sim.timeBase, "monotonic");
+  EXPECT_DOUBLE_EQ(back->sim.clockOffsetMs, 50);
+  EXPECT_TRUE(back->sim.worldFromCamera.has_value());
+  EXPECT_DOUBLE_EQ(back->targets[0].simHiddenS[0], 3);
+}
+
+TEST(ConfigSimWorldTest, DefaultsChangeNothingAndPrintAsBefore) {
+  std::string error;
+  const auto dut_ = parseConfig(kMinimal, "test.toml", &error);
+  ASSERT_TRUE(dut_.has_value()) << error;
+  EXPECT_FALSE(dut_->sim.worldFromCamera.has_value());
+  EXPECT_EQ(dut_->sim.timeBase, "start");
+  const std::string text = formatConfig(*dut_);
+  EXPECT_EQ(text.find("time_base"), std::string::npos);
+  EXPECT_EQ(text.find("world_truth_channel"), std::string::npos);
+  EXPECT_EQ(text.find("sim_hidden_s"), std::string::npos);
+}
+
+TEST(ConfigSimWorldTest, AnotherCamerasFileAndBadValuesAreRefused) {
+  const auto dir = std::filesystem::path(::testing::TempDir()) / "config_world_other";
+  const std::string path = writeExtrinsics(dir, 1);
+  std::string error;
+  EXPECT_FALSE(parseConfig(kWorld, path, &error).has_value());
+  EXPECT_NE(error.find("source.sim.extrinsics"), std::string::npos) << error;
+  EXPECT_NE(error.find("camera 1's"), std::string::npos) << error;
+  EXPECT_NE(errorOf("[source]\nkind = \"sim\"\n[source.sim]\nextrinsics = \"missing.yaml\"\n"
+                    "[[target]]\nid = 1\n")
+                .find("missing.yaml"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[source]\nkind = \"sim\"\n[source.sim]\ndistance_m = 0\n[[target]]\nid = 1\n")
+                .find("0 only with extrinsics"),
+            std::string::npos);
+  EXPECT_NE(
+      errorOf("[source]\nkind = \"sim\"\n[source.sim]\ntime_base = \"wall\"\n[[target]]\nid = 1\n")
+          .find("time_base"),
+      std::string::npos);
+  EXPECT_NE(errorOf(std::string(kMinimal) + "sim_hidden_s = [6, 3]\n").find("from <= to"),
+            std::string::npos);
+}
+
 // --- [source] kind = "v4l2" and "libcamera" ---
 
 constexpr const char* kV4l2 = R"(

@@ -49,7 +49,8 @@ TargetObservation goodObservation() {
 
 class PipelineTest : public ::testing::Test {
  protected:
-  void build(int frames, int imageWidth = kWidth, bool withTruth = true) {
+  void build(int frames, int imageWidth = kWidth, bool withTruth = true,
+             PipelineOptions options = {}) {
     MemorySource::Config sc;
     for (int i = 0; i < frames; ++i) {
       MemorySource::Image im;
@@ -79,7 +80,6 @@ class PipelineTest : public ::testing::Test {
     ASSERT_NE(tracker_, nullptr) << error;
 
     publisher_ = std::make_unique<Publisher>(bus_, PublisherChannels{}, 3);
-    PipelineOptions options;
     options.cameraId = 3;
     options.maxReprojectionPx = 1.0;
     dut_ = std::make_unique<Pipeline>(*source_, *tracker_, *publisher_, options);
@@ -141,6 +141,49 @@ TEST_F(PipelineTest, PublishesTruthThenPoseWithEveryFieldCopied) {
   EXPECT_EQ(t.sequence, 0);
   EXPECT_EQ(t.target_id, 5);
   EXPECT_DOUBLE_EQ(t.position_m[2], 0.3);
+}
+
+TEST_F(PipelineTest, ClockOffsetMovesEveryPublishedStampButNotTheLatency) {
+  PipelineOptions options;
+  options.clockOffsetUs = 50'000;
+  build(1, kWidth, true, options);
+  const int64_t before = monotonicUtime();
+  ASSERT_EQ(dut_->step(0), 0);
+  dut_->publishStatusIfDue(monotonicUtime(), true);
+  const lcmt_pose p = poses().at(0);
+  EXPECT_GE(p.publish_utime, before + 50'000);
+  EXPECT_GE(p.publish_utime, p.available_utime);
+  lcmt_truth t;
+  const auto& m = bus_.messages()[0];
+  ASSERT_GE(t.decode(m.data.data(), 0, static_cast<int>(m.data.size())), 0);
+  EXPECT_EQ(t.exposure_utime, p.exposure_utime);
+  const lcmt_status s = lastStatus();
+  EXPECT_GE(s.utime, p.publish_utime);
+  EXPECT_LT(s.latency_max_us, 50'000);  // measured on the daemon's own clock
+}
+
+TEST_F(PipelineTest, WorldTruthIsTheTruthMovedByTheCameraPose) {
+  PipelineOptions options;
+  Pose worldFromCamera;
+  worldFromCamera.positionM = Eigen::Vector3d(1, -0.5, 2);
+  worldFromCamera.orientation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI, Eigen::Vector3d::UnitX()));
+  options.worldFromCamera = worldFromCamera;
+  build(1, kWidth, true, options);
+  ASSERT_EQ(dut_->step(0), 0);
+  ASSERT_EQ(bus_.messages().size(), 3u);
+  EXPECT_EQ(bus_.messages()[0].channel, "EDGETRACK_TRUTH");
+  EXPECT_EQ(bus_.messages()[1].channel, "EDGETRACK_WORLD_TRUTH");
+  EXPECT_EQ(bus_.messages()[2].channel, "EDGETRACK_POSE");
+  lcmt_truth t;
+  const auto& m = bus_.messages()[1];
+  ASSERT_GE(t.decode(m.data.data(), 0, static_cast<int>(m.data.size())), 0);
+  // The camera-frame truth (0, 0, 0.3) turned 90 degrees about x is (0, -0.3, 0), then moved.
+  EXPECT_NEAR(t.position_m[0], 1.0, 1e-12);
+  EXPECT_NEAR(t.position_m[1], -0.8, 1e-12);
+  EXPECT_NEAR(t.position_m[2], 2.0, 1e-12);
+  EXPECT_NEAR(t.orientation_wxyz[0], std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(t.orientation_wxyz[1], std::sqrt(0.5), 1e-12);
 }
 
 TEST_F(PipelineTest, NoTruthChannelTrafficForRealCameras) {

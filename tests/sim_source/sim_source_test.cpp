@@ -166,6 +166,48 @@ TEST_F(SimSourceTest, GroundTruthIsTheTrajectoryPoseAtSequenceOverFps) {
   }
 }
 
+TEST_F(SimSourceTest, MonotonicTimeBaseExposesOnTheClocksGridAndShowsThatInstant) {
+  SimSource::Config config = smallConfig();
+  config.realtime = true;
+  config.fps = 50;
+  config.monotonicTimeBase = true;
+  const auto trajectory = config.targets[0].trajectory;
+  make(config);
+  for (int i = 0; i < 3; ++i) {
+    FrameView frame;
+    ASSERT_EQ(dut_->dequeue(frame, -1), 0) << dut_->lastError();
+    // On the grid k / fps of CLOCK_MONOTONIC (20 ms here), whenever the source started.
+    const double k = static_cast<double>(frame.exposureUtime) * 50 / 1e6;
+    EXPECT_NEAR(k, std::round(k), 1e-4) << frame.exposureUtime;
+    const Pose expected = trajectory->at(static_cast<double>(frame.exposureUtime) * 1e-6);
+    const TruthPose* truth = frame.truth->find(3);
+    ASSERT_NE(truth, nullptr);
+    EXPECT_EQ(truth->pose.positionM, expected.positionM);
+    dut_->requeue(frame);
+  }
+}
+
+TEST_F(SimSourceTest, AHiddenTargetIsNotDrawnButKeepsItsTruth) {
+  SimSource::Config config = smallConfig();
+  config.background = Background::flat(0.5f, 0.5f, 0.5f);
+  config.targets[0].hiddenFromS = 0.0;
+  config.targets[0].hiddenToS = 0.05;  // frame 0 of 30 fps; frame 2 (t = 0.067 s) is shown
+  make(config);
+  for (int i = 0; i < 3; ++i) {
+    FrameView frame;
+    ASSERT_EQ(dut_->dequeue(frame, -1), 0) << dut_->lastError();
+    int dark = 0;
+    for (std::size_t p = 0; p < frame.sizeBytes; ++p) dark += frame.data[p] < 40;
+    ASSERT_NE(frame.truth->find(3), nullptr);
+    if (frame.sequence < 2) {
+      EXPECT_EQ(dark, 0) << "frame " << frame.sequence;
+    } else {
+      EXPECT_GT(dark, 100) << "frame " << frame.sequence;
+    }
+    dut_->requeue(frame);
+  }
+}
+
 TEST_F(SimSourceTest, SequenceNumbersAreContiguousAndTimesOrdered) {
   make(smallConfig());
   for (uint64_t expected = 0; expected < 6; ++expected) {
