@@ -7,7 +7,8 @@ add_library(edgetrack_app STATIC common/config.cpp common/tag_layout_file.cpp co
 target_include_directories(edgetrack_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_app PUBLIC edgetrack_pipeline edgetrack_sim edgetrack_tracker
                                            edgetrack_transport edgetrack_capture edgetrack_v4l2
-                                           edgetrack_libcamera edgetrack_common toml11::toml11
+                                           edgetrack_libcamera edgetrack_fusion edgetrack_common
+                                           toml11::toml11
                                            fmt::fmt spdlog::spdlog)
 target_compile_definitions(edgetrack_app PUBLIC EDGETRACK_VERSION="${PROJECT_VERSION}")
 
@@ -32,11 +33,11 @@ add_executable(edgetrack edgetrack/main.cpp edgetrack/monitor.cpp edgetrack/pose
                          edgetrack/render_command.cpp edgetrack/spy_command.cpp
                          edgetrack/log2csv_command.cpp edgetrack/sweep_command.cpp
                          edgetrack/calibrate_command.cpp edgetrack/list_cameras_command.cpp
-                         edgetrack/print_tags_command.cpp)
+                         edgetrack/print_tags_command.cpp edgetrack/extrinsics_command.cpp)
 include(GNUInstallDirs)
 target_compile_definitions(edgetrack PRIVATE
                            EDGETRACK_INSTALL_JAVA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/java")
-target_link_libraries(edgetrack PRIVATE edgetrack_app CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(edgetrack PRIVATE edgetrack_app edgetrack_calibration CLI11::CLI11 nlohmann_json::nlohmann_json
                                         ${OpenCV_LIBS})
 
 # The test bed (testbed/): `edgetrack sweep` and `edgetrack calibrate`; --plot finds
