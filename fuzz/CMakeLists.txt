@@ -10,7 +10,8 @@ add_library(edgetrack_fuzz_config STATIC ${PROJECT_SOURCE_DIR}/apps/common/confi
                                          ${PROJECT_SOURCE_DIR}/apps/common/tag_layout_file.cpp)
 target_include_directories(edgetrack_fuzz_config PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_fuzz_config PUBLIC edgetrack_tracker edgetrack_transport
-                                                   edgetrack_common toml11::toml11 fmt::fmt)
+                                                   edgetrack_fusion edgetrack_common
+                                                   toml11::toml11 fmt::fmt)
 
 set(EDGETRACK_FUZZ_TARGETS)
 # edgetrack_add_fuzzer(NAME SOURCE LIBS...): fuzz_NAME, its seeds in corpus/NAME.
