@@ -156,12 +156,45 @@ class TomlTableReader {
 inline constexpr std::size_t kMaxTomlNesting = 32;     ///< open arrays and inline tables at once
 inline constexpr std::size_t kMaxTomlKeyBytes = 1024;  ///< a key, dotted or a table header
 
-/// Scans TOML `text` for nesting and key length (outside strings and comments) without parsing it.
-/// Returns "" or "NAME:LINE: why".
+/// The line (from 1) of the first byte of `text` that is not valid UTF-8 (an overlong form, a
+/// surrogate, beyond U+10FFFF, a stray or missing continuation byte), or 0 if there is none.
+inline std::size_t firstInvalidUtf8Line(const std::string& text) {
+  std::size_t line = 1;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x80) {
+      line += c == '\n';
+      ++i;
+      continue;
+    }
+    const std::size_t n = c >= 0xc2 && c <= 0xdf   ? 2
+                          : c >= 0xe0 && c <= 0xef ? 3
+                          : c >= 0xf0 && c <= 0xf4 ? 4
+                                                   : 0;
+    if (n == 0 || i + n > text.size()) return line;
+    for (std::size_t k = 1; k < n; ++k) {
+      if ((static_cast<unsigned char>(text[i + k]) & 0xc0) != 0x80) return line;
+    }
+    const auto c1 = static_cast<unsigned char>(text[i + 1]);
+    if ((c == 0xe0 && c1 < 0xa0) || (c == 0xed && c1 > 0x9f) || (c == 0xf0 && c1 < 0x90) ||
+        (c == 0xf4 && c1 > 0x8f)) {
+      return line;  // overlong, a surrogate, or beyond U+10FFFF
+    }
+    i += n;
+  }
+  return 0;
+}
+
+/// Scans TOML `text` for nesting and key length (outside strings and comments), and for UTF-8
+/// validity, without parsing it. Returns "" or "NAME:LINE: why".
 inline std::string checkTomlShape(const std::string& text, const std::string& name) {
   if (text.size() > kMaxTextFileBytes) {
     return fmt::format("{}: {} bytes, more than the {} bytes allowed", name, text.size(),
                        kMaxTextFileBytes);
+  }
+  // TOML is UTF-8, and toml11 reads outside its buffer when it reports a string that is not.
+  if (const std::size_t bad = firstInvalidUtf8Line(text); bad != 0) {
+    return fmt::format("{}:{}: not valid UTF-8", name, bad);
   }
   enum class In { kCode, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
   In in = In::kCode;

@@ -28,6 +28,13 @@ std::string errorOf(const std::string& text) {
   return error;
 }
 
+// toml11 read past its buffer while reporting a string that is not UTF-8: refused before it.
+TEST(ConfigTest, TextThatIsNotUtf8IsRefused) {
+  std::string error;
+  EXPECT_FALSE(parseConfig("[lcm]\nurl = 'udpm://\xff'\n", "test.toml", &error).has_value());
+  EXPECT_EQ(error, "test.toml:2: not valid UTF-8");
+}
+
 TEST(ConfigTest, MinimalFileGetsThePrototypeDefaults) {
   std::string error;
   const auto dut_ = parseConfig(kMinimal, "test.toml", &error);

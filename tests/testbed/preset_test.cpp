@@ -23,6 +23,22 @@ positions = [2, 2]
 
 BoardSpec defaultBoard() { return *BoardSpec::parse("9x6:0.005", nullptr); }
 
+// toml11 read past its buffer while reporting a string that is not UTF-8 (found by fuzzing):
+// such text is refused before toml11 sees it.
+TEST(PresetTest, TextThatIsNotUtf8IsRefusedBeforeTomlParsesIt) {
+  std::string error;
+  EXPECT_FALSE(parsePreset("'\x8d\x8b'''#!S!:\xb9", "bad.toml", &error).has_value());
+  EXPECT_EQ(error, "bad.toml:1: not valid UTF-8");
+  for (const char* text : {"name = 'caf\xc3'\n", "\nname = \"\xed\xa0\x80\"\n",
+                           "name = \"\xc0\xaf\"\n", "# \xf4\x90\x80\x80\n", "a = '\xe2\x82'"}) {
+    EXPECT_FALSE(parsePreset(text, "bad.toml", &error).has_value()) << text;
+    EXPECT_NE(error.find("not valid UTF-8"), std::string::npos) << error;
+  }
+  // Valid UTF-8 gets as far as the schema.
+  parsePreset("description = '\xe2\x82\xac \xf0\x9f\x98\x80'\n", "ok.toml", &error);
+  EXPECT_EQ(error.find("UTF-8"), std::string::npos) << error;
+}
+
 TEST(PresetTest, EveryBuiltinParses) {
   const auto names = builtinPresetNames();
   ASSERT_GE(names.size(), 6u);
