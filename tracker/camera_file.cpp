@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstring>
 #include <ctime>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -363,6 +364,11 @@ std::optional<CameraModel> parseCameraFile(std::string text, const std::string& 
   } catch (const cv::Exception& e) {
     // FileStorage throws on syntax errors; the message carries OpenCV's line number.
     setError(error, fmt::format("{}: not a valid YAML/XML file: {}", path, e.err));
+    return std::nullopt;
+  } catch (const std::exception& e) {
+    // FileStorage also lets the standard library's own through (std::length_error from
+    // corrupt YAML): the caller gets a refusal, not std::terminate.
+    setError(error, fmt::format("{}: not a valid YAML/XML file: {}", path, e.what()));
     return std::nullopt;
   }
 }

@@ -127,6 +127,48 @@ TEST(CameraFileParseTest, MatrixSizeIsBoundedBeforeOpenCvAllocates) {
   EXPECT_NE(error.find("rows and cols must be in 1..16"), std::string::npos) << error;
 }
 
+// FileStorage threw std::length_error on this (found by fuzzing), which once ended the program.
+TEST(CameraFileParseTest, AStandardExceptionFromFileStorageIsARefusal) {
+  const std::string text(
+      "image_width: 640\nimage_height: 480\ncamera_name: "
+      "cam0\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: "
+      "[415.69219381653056, 0.0, 319.5, 0.0, 415.692193"
+      "81653056, 239.5, 0.0, 0.0, 1.0]\ndistortion_model"
+      ": plumb_bob\ndistortion_coefficients:\n  rows: 1\n "
+      " cols: 5\n  data: [-0.1, 0.01, 0.001, -0.002, 0.0"
+      "03]\nrectification_matrix:\n  rows: 3\n  cols: 3\n  "
+      ":ata: [1.0, 0.0, 0.0, 0.0, 120, 0.0, 0.0, 0.0\x90"
+      "\x90"
+      "\x90"
+      ""
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      "\x90"
+      ", 1.0]\npaaaaaaarojection_matrIx;\n "
+      " rows: 3\n  cols: 4\n  !ata: [415.69219381653\xff"
+      "\xff"
+      "\xff"
+      "\xff"
+      "0"
+      "56, 0.0, 319.5, 0.0, 0.0, 415.69219381653056, 23"
+      "9.5, 0.0, 0.0, 0.0, 1.0, 0.0]\n",
+      558);
+  std::string error;
+  EXPECT_FALSE(parseCameraFile(text, "odd.yaml", &error).has_value());
+  EXPECT_NE(error.find("odd.yaml"), std::string::npos) << error;
+}
+
 TEST_F(CameraFileTest, RoundTripsThroughSave) {
   CameraModel model = CameraModel::fromVerticalFov(1920, 1080, 60.0);
   model.fx += 1.25;
