@@ -67,13 +67,22 @@ for kind in "${kinds[@]}"; do
   if [ "$kind" = asan ]; then
     option=-DEDGETRACK_SANITIZE=ON
     # Leaks are findings; a UB report stops the program (-fno-sanitize-recover) with its stack.
-    export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
+    # Mesa's software driver, which the synthetic camera's renderer loads, keeps a few blocks
+    # reachable only from its own statics and is unloaded (eglTerminate) before LeakSanitizer
+    # looks at exit: 240 bytes reported as leaked from an "<unknown module>", which no
+    # suppression can name. Preloaded, the driver stays mapped and nothing is reported.
+    dri=/usr/lib/$(gcc -print-multiarch)/dri/swrast_dri.so
+    if [ -f "$dri" ]; then
+      export LD_PRELOAD="$dri${LD_PRELOAD:+ $LD_PRELOAD}"
+      asan_order=verify_asan_link_order=0:
+    fi
+    export ASAN_OPTIONS=${ASAN_OPTIONS:-${asan_order:-}detect_leaks=1:abort_on_error=0}
     export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
     unset TSAN_OPTIONS
   else
     option=-DEDGETRACK_TSAN=ON
     export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1 second_deadlock_stack=1 suppressions=$root/tools/tsan.supp}
-    unset ASAN_OPTIONS UBSAN_OPTIONS
+    unset ASAN_OPTIONS UBSAN_OPTIONS LD_PRELOAD
   fi
   if [ ! -f "$build/build.ninja" ]; then
     cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$option" \
