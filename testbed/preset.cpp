@@ -14,6 +14,7 @@
 #include <toml.hpp>
 
 #include "common/toml_reader.h"
+#include "tracker/apriltag_table.h"
 
 #include "sim_source/renderer.h"
 
@@ -73,20 +74,6 @@ TagFamily familyFromValue(Reader& r, const toml::value& v, const char* key) {
 
 void readFamily(Reader& r, const char* key, TagFamily& out) {
   if (const toml::value* v = r.find(key)) out = familyFromValue(r, *v, key);
-}
-
-void readAprilTag(Reader& r, AprilTagOptions& o) {
-  r.getDouble("decimate", o.decimate, 1, 16);
-  r.getDouble("blur_sigma", o.blurSigma, -10, 10);
-  r.getBool("refine_edges", o.refineEdges);
-  r.getDouble("sharpening", o.sharpening, 0, 10);
-  r.getInt("min_white_black_diff", o.minWhiteBlackDiff, 0, 255);
-  r.getDouble("min_decision_margin", o.minDecisionMargin, 0, 1000);
-  r.getInt("max_hamming", o.maxHamming, 0, 2);
-  r.getDouble("border_margin_px", o.borderMarginPx, 0, 1000);
-  r.getDouble("max_reprojection_error_px", o.maxReprojectionErrorPx, 0.001, 1000);
-  r.getBool("tracking_mode", o.trackingMode);
-  r.finish();
 }
 
 Preset readPreset(const toml::value& root, const std::string& file) {
@@ -152,7 +139,7 @@ Preset readPreset(const toml::value& root, const std::string& file) {
   }
   if (const toml::value* v = top.find("apriltag")) {
     Reader r(*v, "apriltag", file);
-    readAprilTag(r, p.apriltag);
+    readAprilTagTable(r, p.apriltag);
   }
   std::string detector = boardDetectorName(p.detector);
   top.getString("detector", detector, {"saddle", "opencv"});
@@ -251,6 +238,10 @@ Preset readPreset(const toml::value& root, const std::string& file) {
   std::string error;
   if (!BoardSpec::parse(p.boardText, &error)) top.fail(root, "board", error);
   p.apriltag.family = p.target == TargetType::kCube ? p.cube.family : p.tag.family;
+  // Every sample is a still image that waits for its own detection: the real-time keys of the
+  // shared [apriltag] schema (detect_budget_ms, max_cpu_share) are the daemon's.
+  p.apriltag.detectBudgetMs = 0;
+  p.apriltag.maxCpuShare = 0;
   if (const std::string e = p.apriltag.validate(); !e.empty()) top.fail(root, "apriltag", e);
   if (p.target == TargetType::kCube) {
     if (const std::string e = validateLayout(presetCubeLayout(p)); !e.empty()) {

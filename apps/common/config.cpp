@@ -21,6 +21,7 @@
 #include "common/toml_reader.h"
 #include "fusion/extrinsics.h"
 
+#include "tracker/apriltag_table.h"
 #include "tracker/board.h"
 #include "transport/lcm_url.h"
 
@@ -265,22 +266,6 @@ std::vector<TargetConfig> readTarget(TableReader& r, const toml::value& at,
   return out;
 }
 
-void readAprilTagTable(TableReader& r, AprilTagConfig& a) {
-  r.getDouble("decimate", a.decimate, 1.0, 8.0);
-  r.getDouble("blur_sigma", a.blurSigma, 0.0, 10.0);
-  r.getInt("threads", a.threads, 1, 64);
-  r.getBool("refine_edges", a.refineEdges);
-  r.getDouble("sharpening", a.sharpening, 0.0, 10.0);
-  r.getInt("min_white_black_diff", a.minWhiteBlackDiff, 0, 255);
-  r.getDouble("min_decision_margin", a.minDecisionMargin, 0.0, 1000.0);
-  r.getInt("max_hamming", a.maxHamming, 0, 2);
-  r.getDouble("border_margin_px", a.borderMarginPx, 0.0, 1000.0);
-  r.getBool("tracking", a.tracking);
-  r.getDouble("detect_budget_ms", a.detectBudgetMs, 0.0, 10000.0);
-  r.getDouble("max_cpu_share", a.maxCpuShare, 0.0, 1.0);
-  r.finish();
-}
-
 DaemonConfig readConfig(const toml::value& root, const std::string& file) {
   DaemonConfig c;
   c.path = file;
@@ -429,6 +414,13 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
 
 }  // namespace
 
+AprilTagOptions daemonAprilTagDefaults() {
+  AprilTagOptions o;
+  o.minWhiteBlackDiff = 15;
+  o.maxCpuShare = 0.25;
+  return o;
+}
+
 std::optional<DaemonConfig> parseConfig(const std::string& text, const std::string& name,
                                         std::string* error) {
   return parseTomlText(text, name, error,
@@ -523,14 +515,7 @@ std::string formatConfig(const DaemonConfig& c) {
     }
     out += "\n";
   }
-  const AprilTagConfig& a = c.apriltag;
-  out += fmt::format(
-      "[apriltag]\ndecimate = {}\nblur_sigma = {}\nthreads = {}\nrefine_edges = {}\n"
-      "sharpening = {}\nmin_white_black_diff = {}\nmin_decision_margin = {}\nmax_hamming = {}\n"
-      "border_margin_px = {}\ntracking = {}\ndetect_budget_ms = {}\nmax_cpu_share = {}\n\n",
-      a.decimate, a.blurSigma, a.threads, a.refineEdges, a.sharpening, a.minWhiteBlackDiff,
-      a.minDecisionMargin, a.maxHamming, a.borderMarginPx, a.tracking, a.detectBudgetMs,
-      a.maxCpuShare);
+  out += aprilTagTableText(c.apriltag);
   out += fmt::format(
       "[lcm]\nurl = \"{}\"\npose_channel = \"{}\"\nstatus_channel = \"{}\"\ntruth_channel = "
       "\"{}\"\n",

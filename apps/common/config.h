@@ -10,6 +10,7 @@
 
 #include "common/pose.h"
 #include "common/tag_layout.h"
+#include "tracker/apriltag.h"
 #include "tracker/checkerboard_tracker.h"
 
 namespace edgetrack {
@@ -118,22 +119,10 @@ struct TargetConfig {
 
 /// [apriltag]: libapriltag's detector settings and edgetrack's filters, for every tag family in
 /// use (one detector per family, shared by all its targets).
-struct AprilTagConfig {
-  double decimate = 2.0;          ///< quad_decimate: detect on an image this many times smaller
-  double blurSigma = 0.0;         ///< quad_sigma: Gaussian blur before detection (noisy images)
-  int threads = 1;                ///< detector threads
-  bool refineEdges = true;        ///< snap quad edges to image gradients (needed with decimate)
-  double sharpening = 0.25;       ///< decode_sharpening
-  int minWhiteBlackDiff = 15;     ///< 5 costs ~20x more on a noisy wall (docs/BENCHMARKS.md)
-  double minDecisionMargin = 30;  ///< weaker decodes are dropped (false detections)
-  int maxHamming = 1;             ///< bit errors corrected at most
-  double borderMarginPx = 3.0;    ///< tags with a corner this close to the image border dropped
-  bool tracking = true;           ///< refine predicted corners instead of detecting every frame
-  /// Most milliseconds a frame waits for full detection; 0: never (it runs beside the frame
-  /// path and its result is refined on a later frame).
-  double detectBudgetMs = 0;
-  double maxCpuShare = 0.25;  ///< most of one core full detection uses (0: no limit)
-};
+/// The daemon's [apriltag] settings where they differ from the detector's own defaults
+/// (AprilTagOptions): a higher min_white_black_diff, because 5 costs ~20x more detection CPU on a
+/// noisy wall (docs/BENCHMARKS.md), and detection's CPU bounded to a quarter of a core.
+AprilTagOptions daemonAprilTagDefaults();
 
 struct LcmConfig {
   std::string url = "udpm://239.255.76.67:7667?ttl=0";
@@ -153,7 +142,10 @@ struct DaemonConfig {
   V4l2Settings v4l2;
   LibcameraSettings libcamera;
   std::vector<TargetConfig> targets;
-  AprilTagConfig apriltag;
+  /// [apriltag], read by readAprilTagTable (tracker/apriltag_table.h) as the test bed reads its
+  /// presets' table; the family is each target's. What the daemon changes on top (background
+  /// detection, still images, the reprojection limit) is applied when the targets are made.
+  AprilTagOptions apriltag = daemonAprilTagDefaults();
   LcmConfig lcm;
   double statusPeriodS = 1.0;
   double maxReprojectionPx = 1.0;  ///< poses with a larger RMS reprojection error are not published

@@ -141,23 +141,15 @@ std::unique_ptr<FrameSource> makeCameraSource(const DaemonConfig& config, std::s
 // each picture waits for its own detection. Otherwise detection runs beside the frame path
 // unless the configuration gives frames a time to wait for it.
 AprilTagOptions tagOptionsOf(const DaemonConfig& config, TagFamily family, bool stillImages) {
-  const AprilTagConfig& a = config.apriltag;
-  AprilTagOptions o;
+  AprilTagOptions o = config.apriltag;
   o.family = family;
-  o.decimate = a.decimate;
-  o.blurSigma = a.blurSigma;
-  o.threads = a.threads;
-  o.refineEdges = a.refineEdges;
-  o.sharpening = a.sharpening;
-  o.minWhiteBlackDiff = a.minWhiteBlackDiff;
-  o.minDecisionMargin = a.minDecisionMargin;
-  o.maxHamming = a.maxHamming;
-  o.borderMarginPx = a.borderMarginPx;
   o.maxReprojectionErrorPx = config.maxReprojectionPx;
-  o.trackingMode = a.tracking && !stillImages;
-  o.detectBudgetMs = stillImages ? 0.0 : a.detectBudgetMs;
-  o.background = !stillImages && a.detectBudgetMs == 0;
-  o.maxCpuShare = stillImages ? 0.0 : a.maxCpuShare;
+  o.trackingMode = o.trackingMode && !stillImages;
+  o.background = !stillImages && o.detectBudgetMs == 0;
+  if (stillImages) {
+    o.detectBudgetMs = 0.0;
+    o.maxCpuShare = 0.0;
+  }
   return o;
 }
 

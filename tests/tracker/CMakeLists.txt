@@ -21,6 +21,8 @@ edgetrack_add_test(tracker_grid_refiner_test SOURCES grid_refiner_test.cpp
                    LIBS edgetrack_tracker edgetrack_sim LABEL tracker)
 edgetrack_add_test(tracker_distortion_test SOURCES distortion_test.cpp LIBS edgetrack_tracker
                    LABEL tracker)
+edgetrack_add_test(tracker_apriltag_table_test SOURCES apriltag_table_test.cpp
+                   LIBS edgetrack_tracker LABEL tracker)
 edgetrack_add_test(tracker_pose_solver_test SOURCES pose_solver_test.cpp LIBS edgetrack_tracker
                    LABEL tracker)
 
