@@ -23,6 +23,10 @@ namespace {
 
 // Rows between two looks at the SearchStop: ~0.1 ms of a 1080p pass.
 constexpr int kStopCheckRows = 32;
+// Pixels of a response row whose maximum is kept (blockMax_): under sensor noise nearly every
+// row has some response over the threshold but few of its pixels do, and the scan for maxima
+// passes over blocks whose maximum is under it.
+constexpr int kScanBlock = 32;
 // Side of the cells junctions are binned in for neighbour queries, pixels.
 constexpr int kBinPx = 16;
 // Nearest junctions of a seed among which its two grid steps are looked for.
@@ -131,13 +135,17 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
   // Response rows y - 1, y, y + 1 in a ring; the local maxima of row y are taken once row y + 1
   // is computed. Rows and columns within 2 px of the border are never junctions, so every
   // stencil below (3 x 3, averaged over 3 x 3) stays inside the image.
-  responseRows_.assign(3 * static_cast<std::size_t>(cols), 0);
+  // Padded to whole blocks, so that every block's maximum is taken over kScanBlock values.
+  const int blocks = (cols + kScanBlock - 1) / kScanBlock;
+  const auto stride = static_cast<std::size_t>(blocks) * kScanBlock;
+  responseRows_.assign(3 * stride, 0);
+  blockMax_.assign(3 * static_cast<std::size_t>(blocks), 0);
   junctions_.clear();
   int threshold = static_cast<int>(std::ceil(options_.minResponse * kResponseScale));
   const auto capacity = 2 * static_cast<std::size_t>(options_.maxJunctions);
   int32_t rowMax[3] = {0, 0, 0};
   const auto responseRow = [&](int y) {
-    int32_t* out = responseRows_.data() + static_cast<std::size_t>(y % 3) * cols;
+    int32_t* out = responseRows_.data() + static_cast<std::size_t>(y % 3) * stride;
     int32_t most = 0;
     const uint8_t* a = blurred_.ptr<uint8_t>(y - 1);
     const uint8_t* b = blurred_.ptr<uint8_t>(y);
@@ -147,7 +155,14 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
       const int dyy = a[x] + c[x] - 2 * b[x];
       const int dxy = a[x - 1] + c[x + 1] - a[x + 1] - c[x - 1];
       out[x] = dxy * dxy - kResponseScale * dxx * dyy;
-      most = std::max(most, out[x]);
+    }
+    int32_t* blockMax = blockMax_.data() + static_cast<std::size_t>(y % 3) * blocks;
+    for (int n = 0; n < blocks; ++n) {
+      const int32_t* block = out + static_cast<std::size_t>(n) * kScanBlock;
+      int32_t m = block[0];
+      for (int k = 1; k < kScanBlock; ++k) m = std::max(m, block[k]);
+      blockMax[n] = m;
+      most = std::max(most, m);
     }
     rowMax[y % 3] = most;
   };
@@ -156,11 +171,16 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
   for (int y = 2; y < rows - 2; ++y) {
     if ((y % kStopCheckRows) == 0 && stop.reached()) return false;
     responseRow(y + 1);
-    const int32_t* up = responseRows_.data() + static_cast<std::size_t>((y - 1) % 3) * cols;
-    const int32_t* mid = responseRows_.data() + static_cast<std::size_t>(y % 3) * cols;
-    const int32_t* down = responseRows_.data() + static_cast<std::size_t>((y + 1) % 3) * cols;
+    const int32_t* up = responseRows_.data() + static_cast<std::size_t>((y - 1) % 3) * stride;
+    const int32_t* mid = responseRows_.data() + static_cast<std::size_t>(y % 3) * stride;
+    const int32_t* down = responseRows_.data() + static_cast<std::size_t>((y + 1) % 3) * stride;
     if (rowMax[y % 3] < threshold) continue;  // most rows of most frames: nothing to look at
+    const int32_t* midBlockMax = blockMax_.data() + static_cast<std::size_t>(y % 3) * blocks;
     for (int x = 2; x < cols - 2; ++x) {
+      if (x % kScanBlock == 0 && midBlockMax[x / kScanBlock] < threshold) {
+        x += kScanBlock - 1;  // the whole block is under the threshold
+        continue;
+      }
       const int32_t r = mid[x];
       if (r < threshold) continue;
       // A strict maximum of its 3 x 3 neighbourhood; ties go to the first in raster order.
