@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// MessageBus over a real LCM instance (udpm://, memq://, file://), plus receiving for the monitor.
+// MessageBus over a real LCM instance (udpm://, memq://, file://), and a MessageSource for the
+// providers other than udpm:// (see openMessageSource).
 #pragma once
 
 #include <cstddef>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "transport/message_bus.h"
+#include "transport/message_source.h"
 
 namespace lcm {
 class LCM;
@@ -17,14 +19,8 @@ class LCM;
 
 namespace edgetrack {
 
-class LcmBus final : public MessageBus {
+class LcmBus final : public MessageBus, public MessageSource {
  public:
-  /// Called from handleTimeout() on the calling thread for each received message. @p data is
-  /// borrowed from LCM and valid only during the call. @p recvUtime is LCM's receive timestamp
-  /// (microseconds, CLOCK_REALTIME of this host).
-  using RawHandler = std::function<void(const char* channel, const uint8_t* data, std::size_t size,
-                                        int64_t recvUtime)>;
-
   /// Opens LCM at @p url (empty: LCM's default, $LCM_DEFAULT_URL or udpm://239.255.76.67:7667).
   /// @return the bus, or nullptr with a human-readable reason in @p error (if not null) when the
   ///         URL is malformed or LCM fails to initialise (e.g. no route for multicast).
@@ -38,16 +34,16 @@ class LcmBus final : public MessageBus {
 
   /// Waits up to @p timeoutMs for one incoming message and dispatches it to the subscribers.
   /// @return 1 if a message was handled, 0 on timeout, -errno on failure.
-  int handleTimeout(int timeoutMs);
+  int handleTimeout(int timeoutMs) override;
 
   /// File descriptor that becomes readable when handleTimeout(0) would handle a message, for
   /// poll(). Owned by the bus. @return the fd, or -errno.
-  int fd();
+  int fd() override;
 
   /// Subscribes @p handler to @p channel (an LCM regular expression, e.g. "EDGETRACK_.*").
   /// Allocates: for set-up time, not the frame path. Subscriptions last as long as the bus.
   /// @return 0 or -errno.
-  int subscribeRaw(const std::string& channel, RawHandler handler);
+  int subscribeRaw(const std::string& channel, RawHandler handler) override;
 
   const std::string& url() const { return url_; }
 

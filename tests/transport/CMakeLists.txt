@@ -14,3 +14,5 @@ edgetrack_add_test(transport_decode_test SOURCES decode_test.cpp LIBS edgetrack_
                    LABEL transport)
 edgetrack_add_test(transport_lcm_url_test SOURCES lcm_url_test.cpp LIBS edgetrack_transport
                    LABEL transport)
+edgetrack_add_test(transport_udpm_receiver_test SOURCES udpm_receiver_test.cpp
+                   LIBS edgetrack_transport LABEL transport)
