@@ -411,7 +411,7 @@ void FusionCore::publishStatus(int64_t masterUtime, int64_t wallUtime) {
     ++n;
   }
   m.num_targets = n;
-  m.malformed_messages = malformed_;
+  m.malformed_messages = malformed_ + transportMalformed_;
   m.unknown_camera_messages = unknownCamera_;
   m.target_overflow_messages = targetOverflow_;
   m.publish_failures = publishFailures_;

@@ -79,7 +79,11 @@ class FusionCore {
   int targetCount() const { return targetCount_; }
   /// The filter of target @p targetId, or nullptr if it was never seen.
   const PoseFilter* targetFilter(int32_t targetId) const;
-  int64_t malformedCount() const { return malformed_; }
+  /// Messages that failed to decode, and datagrams the receiver refused (setTransportMalformed).
+  int64_t malformedCount() const { return malformed_ + transportMalformed_; }
+  /// The receiver's count of datagrams it refused before any message reached onMessage (not
+  /// LCM packets, fragments out of bounds), included in malformedCount and the status.
+  void setTransportMalformed(int64_t count) { transportMalformed_ = count; }
   int64_t unknownCameraCount() const { return unknownCamera_; }
   int64_t targetOverflowCount() const { return targetOverflow_; }
   int64_t publishFailureCount() const { return publishFailures_; }
@@ -133,6 +137,7 @@ class FusionCore {
   int64_t lastStatusUtime_ = 0;
 
   int64_t malformed_ = 0;
+  int64_t transportMalformed_ = 0;
   int64_t unknownCamera_ = 0;
   int64_t targetOverflow_ = 0;
   int64_t publishFailures_ = 0;

@@ -26,6 +26,7 @@
 #include "fuser/fuser_config.h"
 #include "fuser/fusion_core.h"
 #include "transport/lcm_bus.h"
+#include "transport/message_source.h"
 
 namespace edgetrack {
 namespace {
@@ -72,21 +73,35 @@ int run(const FuserConfig& config, SignalFd& signals) {
     notifier.stopping(fmt::format("ERROR: {}", error));
     return kExitRuntime;
   }
+  // Published through liblcm; received, for udpm://, by our own checked receiver so that no
+  // datagram from the network reaches liblcm's parser. Other providers (memq:// in tests) are one
+  // LCM instance both ways.
+  MessageSource* source = bus.get();
+  std::unique_ptr<MessageSource> receiver;
+  if (isUdpmUrl(resolveLcmUrl(config.lcmUrl))) {
+    receiver = openMessageSource(config.lcmUrl, &error);
+    if (!receiver) {
+      spdlog::error("{}", error);
+      notifier.stopping(fmt::format("ERROR: {}", error));
+      return kExitRuntime;
+    }
+    source = receiver.get();
+  }
   FusionCore core(config, *bus);
   for (const std::string& channel : core.inputChannels()) {
-    const int rc =
-        bus->subscribeRaw(literalRegex(channel),
-                          [&core](const char* ch, const uint8_t* data, std::size_t size, int64_t) {
-                            // LCM's own stamp is CLOCK_REALTIME; the master clock is this host's
-                            // monotonic one.
-                            core.onMessage(ch, data, size, monotonicUtime());
-                          });
+    const int rc = source->subscribeRaw(
+        literalRegex(channel),
+        [&core](const char* ch, const uint8_t* data, std::size_t size, int64_t) {
+          // LCM's own stamp is CLOCK_REALTIME; the master clock is this host's
+          // monotonic one.
+          core.onMessage(ch, data, size, monotonicUtime());
+        });
     if (rc < 0) {
       spdlog::error("cannot subscribe to {}: {}", channel, std::strerror(-rc));
       return kExitRuntime;
     }
   }
-  const int lcmFd = bus->fd();
+  const int lcmFd = source->fd();
   if (lcmFd < 0) {
     spdlog::error("LCM has no file descriptor to wait on: {}", std::strerror(-lcmFd));
     return kExitRuntime;
@@ -132,7 +147,7 @@ int run(const FuserConfig& config, SignalFd& signals) {
     }
     if (fds[1].revents & POLLIN) {
       for (int i = 0; i < kMaxMessagesPerWake; ++i) {
-        const int rc = bus->handleTimeout(0);
+        const int rc = source->handleTimeout(0);
         if (rc == 0) break;
         if (rc < 0 && rc != -EINTR) {
           spdlog::error("LCM receive failed: {}", std::strerror(-rc));
@@ -143,6 +158,8 @@ int run(const FuserConfig& config, SignalFd& signals) {
       if (exitCode != kExitOk) break;
     }
     const int64_t after = monotonicUtime();
+    const ReceiveStats received = source->receiveStats();
+    core.setTransportMalformed(static_cast<int64_t>(received.malformed + received.oversized));
     core.tick(after, wallUtime());
     if (watchdog.onProgress(after)) notifier.watchdogPing();
     if (after >= nextStatusLine) {

@@ -30,8 +30,8 @@
 #include "tracker/checkerboard_tracker.h"
 #include "tracker/tracker.h"
 #include "transport/decode.h"
-#include "transport/lcm_bus.h"
 #include "transport/lcm_url.h"
+#include "transport/message_source.h"
 
 namespace edgetrack {
 namespace {
@@ -288,7 +288,7 @@ int samplesFromLcm(const ReferenceCliOptions& o, std::vector<PoseSample>& sample
     return kExitUsage;
   }
   std::string error;
-  auto bus = LcmBus::create(url, &error);
+  auto bus = openMessageSource(url, &error);  // udpm://: our checked receiver, not liblcm
   if (!bus) {
     std::fprintf(stderr, "edgetrack extrinsics: LCM: %s\n", error.c_str());
     return kExitRuntime;

@@ -12,7 +12,7 @@
 #include "edgetrack/lcmt_fused_target.hpp"
 #include "fusion/pose_filter.h"
 #include "transport/decode.h"
-#include "transport/lcm_bus.h"
+#include "transport/message_source.h"
 
 namespace edgetrack {
 namespace {
@@ -58,7 +58,7 @@ struct FusedTargetClient::Impl {
   std::atomic<int64_t> refused{0};
   lcmt_fused_target message{};
   Payload scratch{};
-  std::unique_ptr<LcmBus> bus;
+  std::unique_ptr<MessageSource> bus;
   std::thread thread;
   std::atomic<bool> stopping{false};
 
@@ -218,7 +218,8 @@ int FusedTargetClient::start(const std::string& url, const std::string& channel,
     if (error) *error = "already started";
     return -EALREADY;
   }
-  d.bus = LcmBus::create(url, error);
+  // udpm:// goes through our own checked receiver, not liblcm's (see openMessageSource).
+  d.bus = openMessageSource(url, error);
   if (!d.bus) return -EIO;
   // LCM subscribes by regular expression: the channel's name literally.
   std::string regex;
