@@ -31,7 +31,7 @@ target_link_libraries(edgetrack_lcmtypes INTERFACE lcm::lcm)
 add_dependencies(edgetrack_lcmtypes edgetrack_lcm_cpp)
 
 add_library(edgetrack_transport STATIC lcm_bus.cpp publisher.cpp latency_stats.cpp decode.cpp
-                                       message_source.cpp udpm_receiver.cpp
+                                       message_source.cpp udpm_receiver.cpp lcm_log_reader.cpp
                                        status_names.cpp lcm_url.cpp)
 target_include_directories(edgetrack_transport PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_transport PUBLIC edgetrack_lcmtypes lcm::lcm edgetrack_common)

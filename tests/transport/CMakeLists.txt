@@ -16,3 +16,5 @@ edgetrack_add_test(transport_lcm_url_test SOURCES lcm_url_test.cpp LIBS edgetrac
                    LABEL transport)
 edgetrack_add_test(transport_udpm_receiver_test SOURCES udpm_receiver_test.cpp
                    LIBS edgetrack_transport LABEL transport)
+edgetrack_add_test(transport_lcm_log_reader_test SOURCES lcm_log_reader_test.cpp
+                   LIBS edgetrack_transport LABEL transport)
