@@ -4,12 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <memory>
 #include <string>
 
 #include <fmt/format.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "apps/common/exit_codes.h"
 #include "apps/edgetrack/commands.h"
@@ -18,6 +16,7 @@
 #include "edgetrack/lcmt_pose.hpp"
 #include "edgetrack/lcmt_truth.hpp"
 #include "transport/decode.h"
+#include "transport/lcm_log_reader.h"
 
 namespace edgetrack {
 namespace {
@@ -29,10 +28,15 @@ struct Log2CsvOptions {
 };
 
 // Full precision (%.17g) so a CSV value parses back to the very double that was published.
+// The covariance (symmetric 6x6 over x, y, z [m] and rx, ry, rz [rad]) goes in as its 21
+// upper-triangle entries, row by row: cov_I_J for I <= J, 0..5 in that order; all zero when
+// covariance_valid is 0. They come last so that the columns before keep their places.
 constexpr const char* kPoseHeader =
     "log_utime,channel,sequence,exposure_utime,available_utime,publish_utime,publish_wall_utime,"
     "camera_id,target_id,target_kind,x_m,y_m,z_m,qw,qx,qy,qz,reprojection_error_px,corner_count,"
-    "flags,processing_us,covariance_valid,ambiguity,tag_ids\n";
+    "flags,processing_us,covariance_valid,ambiguity,tag_ids,"
+    "cov_0_0,cov_0_1,cov_0_2,cov_0_3,cov_0_4,cov_0_5,cov_1_1,cov_1_2,cov_1_3,cov_1_4,cov_1_5,"
+    "cov_2_2,cov_2_3,cov_2_4,cov_2_5,cov_3_3,cov_3_4,cov_3_5,cov_4_4,cov_4_5,cov_5_5\n";
 
 void writeRow(std::FILE* out, int64_t logUtime, const std::string& channel, const lcmt_pose& m) {
   fmt::print(out, "{},{},{},{},{},{},{},{},{},{},", logUtime, channel, m.sequence, m.exposure_utime,
@@ -46,6 +50,9 @@ void writeRow(std::FILE* out, int64_t logUtime, const std::string& channel, cons
   // The ids in one column, ';'-separated, so the column count never depends on the message.
   for (int k = 0; k < m.tag_count && k < lcmt_pose::MAX_TAGS; ++k) {
     std::fprintf(out, k == 0 ? "%d" : ";%d", m.tag_ids[k]);
+  }
+  for (int i = 0; i < 6; ++i) {
+    for (int j = i; j < 6; ++j) std::fprintf(out, ",%.17g", m.covariance[i * 6 + j]);
   }
   std::fputc('\n', out);
 }
@@ -155,10 +162,10 @@ const char* headerOf(LogType t) {
 }
 
 template <typename Message>
-int decodeAndWrite(std::FILE* out, const lcm::LogEvent& e) {
+int decodeAndWrite(std::FILE* out, const LcmLogEvent& e) {
   Message m{};
-  const int rc = decode(static_cast<const uint8_t*>(e.data), static_cast<size_t>(e.datalen), &m);
-  if (rc == 0) writeRow(out, e.timestamp, e.channel, m);
+  const int rc = decode(e.data, e.size, &m);
+  if (rc == 0) writeRow(out, e.timestampUtime, e.channel, m);
   return rc;
 }
 
@@ -169,18 +176,15 @@ struct FileCloser {
 };
 
 int run(const Log2CsvOptions& o) {
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(o.logPath, ec);
-  if (ec) {
-    std::fprintf(stderr, "edgetrack log2csv: %s: %s\n", o.logPath.c_str(), ec.message().c_str());
+  // Our own reader, not liblcm's: that one allocates whatever length a header claims and stops
+  // at the first bad header as if the log ended there.
+  std::string openError;
+  const auto log = LcmLogReader::open(o.logPath, &openError);
+  if (!log) {
+    std::fprintf(stderr, "edgetrack log2csv: %s: %s\n", o.logPath.c_str(), openError.c_str());
     return kExitDataError;
   }
-  lcm::LogFile log(o.logPath, "r");
-  if (!log.good()) {
-    std::fprintf(stderr, "edgetrack log2csv: %s: cannot open: %s\n", o.logPath.c_str(),
-                 std::strerror(errno));
-    return kExitDataError;
-  }
+  const uint64_t size = log->fileSize();
   std::unique_ptr<std::FILE, FileCloser> owned;
   std::FILE* out = stdout;
   if (!o.outPath.empty()) {
@@ -195,11 +199,14 @@ int run(const Log2CsvOptions& o) {
   // The channel's type is its first message's; a header for lcmt_pose if it has none.
   uint64_t events = 0, rows = 0, malformed = 0;
   LogType type = LogType::kUnknown;
-  while (const lcm::LogEvent* e = log.readNextEvent()) {
+  LcmLogEvent event;
+  int readRc = 0;
+  while ((readRc = log->next(&event)) > 0) {
+    const LcmLogEvent* e = &event;
     ++events;
     if (e->channel != o.channel) continue;
-    const auto* data = static_cast<const uint8_t*>(e->data);
-    const auto length = static_cast<std::size_t>(e->datalen);
+    const auto* data = e->data;
+    const auto length = e->size;
     if (type == LogType::kUnknown) {
       type = typeOf(data, length);
       if (type != LogType::kUnknown) std::fputs(headerOf(type), out);
@@ -225,7 +232,7 @@ int run(const Log2CsvOptions& o) {
       // Rate-limited: the first few are named, the rest counted.
       if (++malformed <= 5) {
         std::fprintf(stderr, "edgetrack log2csv: %s: event %lld on %s is not a valid %s: %s\n",
-                     o.logPath.c_str(), static_cast<long long>(e->eventnum), e->channel.c_str(),
+                     o.logPath.c_str(), static_cast<long long>(e->eventNumber), e->channel.c_str(),
                      typeName(type), std::strerror(-rc));
       }
       continue;
@@ -237,6 +244,25 @@ int run(const Log2CsvOptions& o) {
     std::fprintf(stderr, "edgetrack log2csv: write error\n");
     return kExitRuntime;
   }
+  if (readRc < 0) {
+    std::fprintf(stderr, "edgetrack log2csv: %s: read error: %s\n", o.logPath.c_str(),
+                 std::strerror(-readRc));
+    return kExitDataError;
+  }
+  const LcmLogStats& st = log->stats();
+  if (st.badHeaders > 0) {
+    std::fprintf(stderr,
+                 "edgetrack log2csv: %s: %llu bad event headers, %llu bytes skipped to the next "
+                 "sync word\n",
+                 o.logPath.c_str(), static_cast<unsigned long long>(st.badHeaders),
+                 static_cast<unsigned long long>(st.bytesSkipped));
+  }
+  if (st.truncated) {
+    std::fprintf(stderr,
+                 "edgetrack log2csv: %s: truncated: the last event is cut short (%llu "
+                 "bytes of it in the file)\n",
+                 o.logPath.c_str(), static_cast<unsigned long long>(st.truncatedBytes));
+  }
   if (events == 0 && size > 0) {
     std::fprintf(stderr, "edgetrack log2csv: %s: not an LCM log (no event could be read)\n",
                  o.logPath.c_str());
@@ -246,7 +272,7 @@ int run(const Log2CsvOptions& o) {
                static_cast<unsigned long long>(events), static_cast<unsigned long long>(rows),
                type == LogType::kUnknown ? "lcmt_pose" : typeName(type), o.channel.c_str(),
                static_cast<unsigned long long>(malformed));
-  return malformed > 0 ? kExitDataError : kExitOk;
+  return malformed > 0 || st.badHeaders > 0 || st.truncated ? kExitDataError : kExitOk;
 }
 
 }  // namespace
@@ -256,7 +282,10 @@ CommandRunner addLog2CsvCommand(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "log2csv",
       "write one channel of an lcm-logger log as CSV, full precision: a row per lcmt_pose, "
-      "lcmt_truth or lcmt_fused_target, a row per camera of each lcmt_fusion_status");
+      "lcmt_truth or lcmt_fused_target, a row per camera of each lcmt_fusion_status. Exit 0 when "
+      "every event was read and decoded; 65 when anything was not (malformed messages, bad event "
+      "headers skipped, a truncated last event; counts on stderr), the rows that could be read "
+      "written all the same");
   sub->add_option("log", opts->logPath, "the log file lcm-logger wrote")->required();
   sub->add_option("-o,--output", opts->outPath, "CSV file to write (default: stdout)");
   sub->add_option("--channel", opts->channel,
