@@ -13,6 +13,7 @@
 #include <map>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -28,8 +29,9 @@
 #include "edgetrack/lcmt_status.hpp"
 #include "edgetrack/lcmt_truth.hpp"
 #include "transport/decode.h"
-#include "transport/lcm_bus.h"
+#include "transport/latency_stats.h"
 #include "transport/lcm_url.h"
+#include "transport/message_source.h"
 #include "transport/status_names.h"
 
 namespace edgetrack {
@@ -41,6 +43,18 @@ constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";
 // A daemon publishes status every second and poses at the frame rate: this long without a word
 // means the monitor is listening in the wrong place (or nothing runs), which is worth saying.
 constexpr int64_t kSilenceWarningUs = 3'000'000;
+// Poses outside these bounds are not a measurement of anything in front of a camera: counted as
+// implausible and kept out of every statistic.
+constexpr double kMaxRangeM = 100.0;
+// A pose published this long after its exposure describes the past (a replay, a stuck clock).
+constexpr int64_t kStaleExposureUs = 1'000'000;
+// A camera's stream that has been silent this long may start again from a lower sequence (a
+// restarted daemon) or from another socket without that counting as a second source.
+constexpr int64_t kRestartAfterUs = 2'000'000;
+// Cameras tracked at once; poses of further camera ids are counted, not tracked.
+constexpr std::size_t kMaxCameras = 64;
+// Warnings of one kind printed on stderr before the rest are only counted.
+constexpr int kMaxWarnings = 5;
 
 struct MonitorOptions {
   std::string url;  // empty: $LCM_DEFAULT_URL, else kDefaultUrl
@@ -84,16 +98,40 @@ void printJson(const nlohmann::json& line) {
   std::fputc('\n', stdout);
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t rank = static_cast<std::size_t>(std::ceil(p / 100.0 * v.size()));
-  return v[std::clamp<std::size_t>(rank, 1, v.size()) - 1];
+// Constant memory, however many samples: the count, the root mean square and the largest.
+struct ErrorStats {
+  uint64_t count = 0;
+  double sumSquares = 0;
+  double largest = 0;
+  void add(double e) {
+    ++count;
+    sumSquares += e * e;
+    largest = std::max(largest, e);
+  }
+  double rms() const { return count > 0 ? std::sqrt(sumSquares / static_cast<double>(count)) : 0; }
+};
+
+// Why a decoded pose cannot be a measurement (decode() has checked it is finite with a unit
+// quaternion), or nullptr.
+const char* implausible(const lcmt_pose& p) {
+  if (!(p.position_m[2] > 0)) return "behind the camera (z <= 0)";
+  const double range =
+      std::sqrt(p.position_m[0] * p.position_m[0] + p.position_m[1] * p.position_m[1] +
+                p.position_m[2] * p.position_m[2]);
+  if (!(range < kMaxRangeM)) return "farther than 100 m";
+  return nullptr;
+}
+
+std::string senderName(uint64_t sender) {
+  if (sender == 0) return "an unknown sender";
+  const auto a = static_cast<uint32_t>(sender >> 16);
+  return fmt::format("{}.{}.{}.{}:{}", a >> 24, (a >> 16) & 255, (a >> 8) & 255, a & 255,
+                     sender & 0xFFFF);
 }
 
 class Monitor {
  public:
-  explicit Monitor(const MonitorOptions& options) : o_(options) {}
+  explicit Monitor(const MonitorOptions& options) : o_(options) { cameras_.reserve(kMaxCameras); }
 
   int run() {
     // LCM itself reads $LCM_DEFAULT_URL only for an empty URL; the monitor does the same, so one
@@ -109,11 +147,13 @@ class Monitor {
       return kExitUsage;
     }
     std::string error;
-    auto bus = LcmBus::create(o_.url, &error);
+    // udpm:// is received by our own checked parser (transport/udpm_receiver.h), never liblcm's.
+    auto bus = openMessageSource(o_.url, &error);
     if (!bus) {
       std::fprintf(stderr, "edgetrack monitor: LCM: %s\n", error.c_str());
       return kExitRuntime;
     }
+    source_ = bus.get();
     const auto sub = [&](const std::string& ch, auto member) {
       return bus->subscribeRaw(ch, [this, member](const char*, const uint8_t* d, std::size_t n,
                                                   int64_t) { (this->*member)(d, n); });
@@ -147,6 +187,8 @@ class Monitor {
         return kExitRuntime;
       }
     }
+    transport_ = bus->receiveStats();
+    source_ = nullptr;
     return summarise();
   }
 
@@ -339,8 +381,8 @@ class Monitor {
       posErrMm = (fusedPose.positionM - truth->pose.positionM).norm() * 1e3;
       angErrDeg = rotationAngleBetween(fusedPose.orientation, truth->pose.orientation) * kRadToDeg;
       if (f.state == lcmt_fused_target::STATE_TRACKING) {
-        fusedPosErrorsMm_.push_back(posErrMm);
-        fusedAngErrorsDeg_.push_back(angErrDeg);
+        fusedPosErrorsMm_.add(posErrMm);
+        fusedAngErrorsDeg_.add(angErrDeg);
       }
     }
     if (o_.json) {
@@ -459,14 +501,15 @@ class Monitor {
       ++malformed_;
       return;
     }
+    lastPoseUtime_ = now;
+    if (!admit(p, now)) return;
     ++poses_;
     if (firstUtime_ == 0) firstUtime_ = now;
     lastUtime_ = now;
-    lastPoseUtime_ = now;
     arrivals_[arrivalNext_++ % arrivals_.size()] = now;
     // Both stamps are CLOCK_MONOTONIC of one host: valid when monitor and daemon share it.
     const double latencyMs = (now - p.available_utime) / 1e3;
-    latenciesMs_.push_back(latencyMs);
+    latencies_.record(now - p.available_utime);
 
     const Pose measured = poseOf(p.position_m, p.orientation_wxyz);
     const RollPitchYaw rpy = rollPitchYawFromOrientation(measured.orientation);
@@ -476,12 +519,13 @@ class Monitor {
     if (truth != nullptr) {
       posErrMm = (measured.positionM - truth->pose.positionM).norm() * 1e3;
       angErrDeg = rotationAngleBetween(measured.orientation, truth->pose.orientation) * kRadToDeg;
-      posErrorsMm_.push_back(posErrMm);
-      angErrorsDeg_.push_back(angErrDeg);
+      posErrorsMm_.add(posErrMm);
+      angErrorsDeg_.add(angErrDeg);
     }
     if (o_.quiet) return;
     if (o_.json) {
       nlohmann::json line = {{"type", "pose"},
+                             {"camera_id", p.camera_id},
                              {"sequence", p.sequence},
                              {"target_id", p.target_id},
                              {"position_m", {p.position_m[0], p.position_m[1], p.position_m[2]}},
@@ -503,14 +547,123 @@ class Monitor {
                             ? fmt::format("err {:7.4f} mm {:6.4f} deg", posErrMm, angErrDeg)
                             : std::string("err (no truth)");
       std::printf(
-          "pose    #%-6lld target %d  xyz [%8.3f %8.3f %8.3f] mm  rpy [%7.2f %6.2f %6.2f] deg  "
+          "pose    camera %d #%-6lld target %d  xyz [%8.3f %8.3f %8.3f] mm  rpy [%7.2f %6.2f "
+          "%6.2f] deg  "
           "reproj %.4f px  %s  latency %6.2f ms  %5.1f Hz\n",
-          static_cast<long long>(p.sequence), p.target_id, p.position_m[0] * 1e3,
+          p.camera_id, static_cast<long long>(p.sequence), p.target_id, p.position_m[0] * 1e3,
           p.position_m[1] * 1e3, p.position_m[2] * 1e3, rpy.rollRad * kRadToDeg,
           rpy.pitchRad * kRadToDeg, rpy.yawRad * kRadToDeg, p.reprojection_error_px, err.c_str(),
           latencyMs, rateHz());
     }
     std::fflush(stdout);
+  }
+
+  // One camera's poses of one target as the monitor has seen them (a frame with two targets has
+  // two poses of one sequence number).
+  struct CameraTrack {
+    int32_t cameraId = 0;
+    int32_t targetId = 0;
+    uint64_t sender = 0;         // the socket whose poses are used (0: unknown)
+    int64_t lastSequence = -1;   // of the latest pose used
+    int64_t lastHeardUtime = 0;  // monitor's clock, latest pose used
+    long accepted = 0;
+    long lost = 0;         // sequence numbers skipped: lost, or frames without the target
+    long backwards = 0;    // sequence not above the latest used (repeat or reorder)
+    long otherSource = 0;  // from a second socket while the first publishes
+    long stale = 0;        // exposure too long before publication
+    long restarts = 0;     // lower sequence or new socket after a silence
+    bool warnedOtherSource = false;
+    bool warnedLoss = false;
+  };
+
+  CameraTrack* track(int32_t cameraId, int32_t targetId) {
+    for (CameraTrack& c : cameras_) {
+      if (c.cameraId == cameraId && c.targetId == targetId) return &c;
+    }
+    if (cameras_.size() >= kMaxCameras) return nullptr;
+    cameras_.push_back(CameraTrack{});
+    cameras_.back().cameraId = cameraId;
+    cameras_.back().targetId = targetId;
+    return &cameras_.back();
+  }
+
+  // printf-style warning on stderr, the first kMaxWarnings of each counter only.
+  template <typename... Args>
+  void warn(long count, fmt::format_string<Args...> format, Args&&... args) {
+    if (count > kMaxWarnings) return;
+    std::fprintf(stderr, "edgetrack monitor: %s%s\n",
+                 fmt::format(format, std::forward<Args>(args)...).c_str(),
+                 count == kMaxWarnings ? " (further ones only counted)" : "");
+  }
+
+  // Whether a decoded pose is one to show and count: plausible, from the camera's one source, in
+  // sequence, fresh. Everything refused is counted (and the first few said on stderr).
+  bool admit(const lcmt_pose& p, int64_t now) {
+    if (const char* why = implausible(p)) {
+      ++implausible_;
+      warn(implausible_, "camera {} pose #{} refused: {} (xyz [{:g} {:g} {:g}] m)", p.camera_id,
+           p.sequence, why, p.position_m[0], p.position_m[1], p.position_m[2]);
+      return false;
+    }
+    CameraTrack* cam = track(p.camera_id, p.target_id);
+    if (cam == nullptr) {
+      ++untrackedCameras_;
+      return false;
+    }
+    const uint64_t sender = source_ != nullptr ? source_->currentSender() : 0;
+    const bool silent = cam->lastSequence >= 0 && now - cam->lastHeardUtime > kRestartAfterUs;
+    if (cam->lastSequence < 0 || silent) {
+      if (silent) ++cam->restarts;
+      cam->sender = sender;
+      cam->lastSequence = p.sequence - 1;
+    } else if (sender != cam->sender) {
+      ++cam->otherSource;
+      if (!cam->warnedOtherSource) {
+        cam->warnedOtherSource = true;
+        std::fprintf(stderr,
+                     "edgetrack monitor: WARNING: camera %d: poses from a second sender %s while "
+                     "%s publishes: two publishers use camera id %d (a misconfigured daemon, or "
+                     "someone spoofing it); the second one's poses are not used\n",
+                     p.camera_id, senderName(sender).c_str(), senderName(cam->sender).c_str(),
+                     p.camera_id);
+      }
+      return false;
+    }
+    if (p.sequence <= cam->lastSequence) {
+      ++cam->backwards;
+      ++backwards_;
+      warn(backwards_,
+           "WARNING: camera {}: sequence went back from {} to {} (a second publisher with camera "
+           "id {} on one socket, or a replay); not used",
+           p.camera_id, cam->lastSequence, p.sequence, p.camera_id);
+      return false;
+    }
+    const int64_t exposureAge = p.publish_utime - p.exposure_utime;
+    if (exposureAge > kStaleExposureUs || p.available_utime < p.exposure_utime ||
+        p.publish_utime < p.available_utime) {
+      ++cam->stale;
+      ++stale_;
+      warn(stale_,
+           "camera {} pose #{} refused: exposure {} us, available {} us, published {} us: stale or "
+           "out of order",
+           p.camera_id, p.sequence, p.exposure_utime, p.available_utime, p.publish_utime);
+      cam->lastSequence = p.sequence;
+      cam->lastHeardUtime = now;
+      return false;
+    }
+    cam->lost += p.sequence - cam->lastSequence - 1;
+    cam->lastSequence = p.sequence;
+    cam->lastHeardUtime = now;
+    ++cam->accepted;
+    if (!cam->warnedLoss && cam->lost >= 10 && cam->lost > cam->accepted) {
+      cam->warnedLoss = true;
+      std::fprintf(stderr,
+                   "edgetrack monitor: WARNING: camera %d target %d: %ld of %ld frames have no "
+                   "pose (gaps in the sequence): packets lost on the way, or the target mostly "
+                   "unseen\n",
+                   p.camera_id, p.target_id, cam->lost, cam->lost + cam->accepted);
+    }
+    return true;
   }
 
   double rateHz() const {
@@ -522,30 +675,31 @@ class Monitor {
   }
 
   int summarise() const {
-    const double maxPos =
-        posErrorsMm_.empty() ? 0 : *std::max_element(posErrorsMm_.begin(), posErrorsMm_.end());
-    const double maxAng =
-        angErrorsDeg_.empty() ? 0 : *std::max_element(angErrorsDeg_.begin(), angErrorsDeg_.end());
-    double rmsPos = 0;
-    for (double e : posErrorsMm_) rmsPos += e * e;
-    rmsPos = posErrorsMm_.empty() ? 0 : std::sqrt(rmsPos / posErrorsMm_.size());
-    double fusedRms = 0;
-    for (double e : fusedPosErrorsMm_) fusedRms += e * e;
-    fusedRms = fusedPosErrorsMm_.empty() ? 0 : std::sqrt(fusedRms / fusedPosErrorsMm_.size());
-    const double fusedMax = fusedPosErrorsMm_.empty() ? 0
-                                                      : *std::max_element(fusedPosErrorsMm_.begin(),
-                                                                          fusedPosErrorsMm_.end());
-    const double fusedAngMax =
-        fusedAngErrorsDeg_.empty()
-            ? 0
-            : *std::max_element(fusedAngErrorsDeg_.begin(), fusedAngErrorsDeg_.end());
+    const double maxPos = posErrorsMm_.largest;
+    const double maxAng = angErrorsDeg_.largest;
+    const double rmsPos = posErrorsMm_.rms();
+    const double fusedRms = fusedPosErrorsMm_.rms();
+    const double fusedMax = fusedPosErrorsMm_.largest;
+    const double fusedAngMax = fusedAngErrorsDeg_.largest;
+    const double p50 = latencies_.percentile(50) / 1e3;
+    const double p99 = latencies_.percentile(99) / 1e3;
+    const double pMax = static_cast<double>(latencies_.max()) / 1e3;
+    // Datagrams the receiver refused count as malformed as much as messages that did not decode.
+    const long malformed =
+        malformed_ + static_cast<long>(transport_.malformed + transport_.oversized);
+    long lost = 0, otherSource = 0, restarts = 0;
+    for (const CameraTrack& c : cameras_) {
+      lost += c.lost;
+      otherSource += c.otherSource;
+      restarts += c.restarts;
+    }
     const double seconds = lastUtime_ > firstUtime_ ? (lastUtime_ - firstUtime_) / 1e6 : 0;
     const double rate = seconds > 0 ? (poses_ - 1) / seconds : 0;
 
     std::vector<std::string> failures;
     if (poses_ < o_.minPoses) failures.push_back(fmt::format("{} poses < {}", poses_, o_.minPoses));
     const bool checking = o_.checkPositionMm >= 0 || o_.checkAngleDeg >= 0;
-    if (checking && posErrorsMm_.empty())
+    if (checking && posErrorsMm_.count == 0)
       failures.push_back("no pose could be matched to ground truth");
     if (o_.checkPositionMm >= 0 && maxPos > o_.checkPositionMm) {
       failures.push_back(
@@ -556,36 +710,74 @@ class Monitor {
           fmt::format("max angle error {:.4f} deg > {} deg", maxAng, o_.checkAngleDeg));
     }
     if (o_.json) {
+      nlohmann::json cams = nlohmann::json::array();
+      for (const CameraTrack& c : cameras_) {
+        cams.push_back({{"camera_id", c.cameraId},
+                        {"target_id", c.targetId},
+                        {"sender", senderName(c.sender)},
+                        {"accepted", c.accepted},
+                        {"lost", c.lost},
+                        {"backwards", c.backwards},
+                        {"other_source", c.otherSource},
+                        {"stale", c.stale},
+                        {"restarts", c.restarts}});
+      }
       printJson({{"type", "summary"},
                  {"poses", poses_},
-                 {"matched", posErrorsMm_.size()},
+                 {"matched", posErrorsMm_.count},
                  {"rate_hz", rate},
-                 {"latency_p50_ms", percentile(latenciesMs_, 50)},
-                 {"latency_p99_ms", percentile(latenciesMs_, 99)},
-                 {"latency_max_ms", percentile(latenciesMs_, 100)},
+                 {"latency_p50_ms", p50},
+                 {"latency_p99_ms", p99},
+                 {"latency_max_ms", pMax},
+                 {"latency_negative", latencies_.negativeCount()},
                  {"position_error_rms_mm", rmsPos},
                  {"position_error_max_mm", maxPos},
                  {"angle_error_max_deg", maxAng},
                  {"fused", fused_},
-                 {"fused_matched", fusedPosErrorsMm_.size()},
+                 {"fused_matched", fusedPosErrorsMm_.count},
                  {"fused_position_error_rms_mm", fusedRms},
                  {"fused_position_error_max_mm", fusedMax},
                  {"fused_angle_error_max_deg", fusedAngMax},
-                 {"malformed", malformed_},
+                 {"malformed", malformed},
+                 {"malformed_messages", malformed_},
+                 {"malformed_datagrams", transport_.malformed},
+                 {"oversized_messages", transport_.oversized},
+                 {"fragments_dropped", transport_.fragmentsDropped},
+                 {"implausible", implausible_},
+                 {"backwards", backwards_},
+                 {"other_source", otherSource},
+                 {"stale", stale_},
+                 {"lost", lost},
+                 {"restarts", restarts},
+                 {"untracked", untrackedCameras_},
+                 {"cameras", cams},
                  {"ok", failures.empty()}});
     } else {
       std::printf(
           "summary %ld poses (%zu with ground truth) at %.1f Hz; latency frame->received p50 %.2f "
           "ms p99 %.2f ms max %.2f ms; position error rms %.4f mm max %.4f mm; angle error max "
           "%.4f deg; %ld malformed messages\n",
-          poses_, posErrorsMm_.size(), rate, percentile(latenciesMs_, 50),
-          percentile(latenciesMs_, 99), percentile(latenciesMs_, 100), rmsPos, maxPos, maxAng,
-          malformed_);
+          poses_, static_cast<std::size_t>(posErrorsMm_.count), rate, p50, p99, pMax, rmsPos,
+          maxPos, maxAng, malformed);
+      std::printf(
+          "refused %ld implausible, %ld backwards, %ld from a second source, %ld stale; %ld "
+          "sequence gaps; %llu malformed datagrams, %llu fragments dropped\n",
+          implausible_, backwards_, otherSource, stale_, lost,
+          static_cast<unsigned long long>(transport_.malformed + transport_.oversized),
+          static_cast<unsigned long long>(transport_.fragmentsDropped));
+      for (const CameraTrack& c : cameras_) {
+        std::printf(
+            "camera  %d target %d from %s: %ld used, %ld gaps, %ld backwards, %ld from a second "
+            "source, %ld stale, %ld restarts\n",
+            c.cameraId, c.targetId, senderName(c.sender).c_str(), c.accepted, c.lost, c.backwards,
+            c.otherSource, c.stale, c.restarts);
+      }
       if (!o_.worldTruthChannel.empty()) {
         std::printf(
             "fused   %ld fused targets (%zu tracking with world truth); position error rms %.4f "
             "mm max %.4f mm; angle error max %.4f deg\n",
-            fused_, fusedPosErrorsMm_.size(), fusedRms, fusedMax, fusedAngMax);
+            fused_, static_cast<std::size_t>(fusedPosErrorsMm_.count), fusedRms, fusedMax,
+            fusedAngMax);
       }
     }
     for (const std::string& f : failures)
@@ -595,6 +787,7 @@ class Monitor {
   }
 
   MonitorOptions o_;
+  ReceiveStats transport_;  // what the receiver refused before any handler saw it
   long poses_ = 0;
   long fused_ = 0;
   long malformed_ = 0;
@@ -607,14 +800,21 @@ class Monitor {
   std::size_t truthNext_ = 0;
   std::array<int64_t, 32> arrivals_{};
   std::size_t arrivalNext_ = 0;
-  std::vector<double> latenciesMs_;
-  std::vector<double> posErrorsMm_;
-  std::vector<double> angErrorsDeg_;
+  // Fixed memory however long the monitor runs or however fast poses arrive.
+  LatencyStats latencies_;  // microseconds, frame available -> received
+  ErrorStats posErrorsMm_;
+  ErrorStats angErrorsDeg_;
   std::array<WorldTruthEntry, 256> worldTruths_{};
   std::size_t worldTruthNext_ = 0;
   std::map<int32_t, double> clockOffsetsUs_;  ///< camera id -> master minus host, microseconds
-  std::vector<double> fusedPosErrorsMm_;
-  std::vector<double> fusedAngErrorsDeg_;
+  ErrorStats fusedPosErrorsMm_;
+  ErrorStats fusedAngErrorsDeg_;
+  MessageSource* source_ = nullptr;   // while run() receives, for the sender of a message
+  std::vector<CameraTrack> cameras_;  // at most kMaxCameras, reserved in the constructor
+  long implausible_ = 0;
+  long backwards_ = 0;
+  long stale_ = 0;
+  long untrackedCameras_ = 0;
 };
 
 }  // namespace

@@ -21,12 +21,12 @@ set(tools_env "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edge
               "TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;PYTHONPATH=${PROJECT_BINARY_DIR}/python;"
               "PYTHONDONTWRITEBYTECODE=1")
 foreach(script cli_errors_test pose_cli_test daemon_lcm_test tags_cli_test monitor_cli_test
-               log2csv_test)
+               monitor_lcm_test log2csv_test)
   add_test(NAME apps_${script} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
   set_tests_properties(apps_${script} PROPERTIES ENVIRONMENT "${tools_env}" LABELS "apps;e2e"
                                                  TIMEOUT 300)
 endforeach()
 # The two LCM tests bind the same multicast port, each in its own namespace; no clash, but they
 # are heavy on two cores, so they run one at a time.
-set_tests_properties(apps_daemon_lcm_test apps_tags_cli_test PROPERTIES
+set_tests_properties(apps_daemon_lcm_test apps_tags_cli_test apps_monitor_lcm_test PROPERTIES
                      RUN_SERIAL TRUE)
