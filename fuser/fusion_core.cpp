@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <limits>
 
@@ -61,6 +62,14 @@ struct FusionCore::Camera {
   int32_t latencyCount = 0;
   double latencySumUs = 0;
   int64_t latencyMaxUs = 0;
+  // The latest sequence used per target (the first targetSequences entries), and when.
+  struct TargetSequence {
+    int32_t targetId = 0;
+    int64_t sequence = 0;
+    int64_t masterUtime = 0;
+  };
+  std::array<TargetSequence, FuserConfig::kMaxTargets> sequences{};
+  int targetSequences = 0;
   // A status period longer than the dead timeout: warned once.
   bool slowStatusSeen = false;
   bool slowStatusTaken = false;
@@ -209,8 +218,41 @@ void FusionCore::onStatus(Camera& cam, int64_t masterUtime) {
   cam.clock.addSample(ClockSample{status_.utime, status_.wall_utime, masterUtime});
 }
 
+// Refuses, before the clock or a filter sees it, a pose too far to be a measurement or that
+// repeats or goes back in its camera's sequence for the target. LCM has no authentication: these
+// are what a second publisher using the camera's id most often shows.
+bool FusionCore::admitPose(Camera& cam, int64_t masterUtime) {
+  const double* p = pose_.position_m;
+  const double range = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+  // Range only, not z > 0: the fuser trusts the extrinsics it is given, whatever side they put a
+  // target on.
+  if (!(range < kMaxPoseRangeM)) {
+    ++cam.counters.implausible;
+    return false;
+  }
+  Camera::TargetSequence* seq = nullptr;
+  for (int i = 0; i < cam.targetSequences; ++i) {
+    if (cam.sequences[static_cast<std::size_t>(i)].targetId == pose_.target_id) {
+      seq = &cam.sequences[static_cast<std::size_t>(i)];
+    }
+  }
+  if (seq == nullptr) {
+    if (cam.targetSequences == FuserConfig::kMaxTargets) return true;  // the filter counts these
+    seq = &cam.sequences[static_cast<std::size_t>(cam.targetSequences++)];
+    seq->targetId = pose_.target_id;
+  } else if (pose_.sequence <= seq->sequence &&
+             masterUtime - seq->masterUtime <= cameraTimeoutUs_) {
+    ++cam.counters.sequenceBackwards;
+    return false;
+  }
+  seq->sequence = pose_.sequence;
+  seq->masterUtime = masterUtime;
+  return true;
+}
+
 void FusionCore::onPose(Camera& cam, int64_t masterUtime) {
   ++cam.counters.poses;
+  if (!admitPose(cam, masterUtime)) return;
   ++cam.intervalPoses;
   const ClockSampleOutcome clock =
       cam.clock.addSample(ClockSample{pose_.publish_utime, pose_.publish_wall_utime, masterUtime});
@@ -385,7 +427,9 @@ void FusionCore::publishStatus(int64_t masterUtime, int64_t wallUtime) {
     m.measurements_rejected[i] = c.counters.rejected;
     m.measurements_out_of_sequence[i] = c.counters.outOfSequence;
     m.measurements_too_late[i] = c.counters.tooLate;
-    m.measurements_invalid[i] = c.counters.invalid;
+    // Poses refused before the filter count as invalid too: the status has no fields of theirs.
+    m.measurements_invalid[i] =
+        c.counters.invalid + c.counters.implausible + c.counters.sequenceBackwards;
     m.measurements_no_clock[i] = c.counters.noClock;
     c.intervalPoses = 0;
     c.latencyCount = 0;

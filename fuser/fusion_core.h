@@ -30,6 +30,12 @@ struct FuserCameraCounters {
   int64_t tooLate = 0;        ///< older than the filter's history: dropped
   int64_t invalid = 0;        ///< refused by the filter (non-finite, bad covariance)
   int64_t noClock = 0;        ///< dropped: no valid clock estimate for the camera (yet)
+  /// Dropped before anything else: farther than kMaxPoseRangeM from the camera.
+  int64_t implausible = 0;
+  /// Dropped before anything else: sequence not above the camera's last for the target (a
+  /// second publisher with this camera id, or a replay); a restart after camera_timeout_s of
+  /// silence is not counted.
+  int64_t sequenceBackwards = 0;
 };
 
 /// One fuser: routes each edge message to its camera, puts it on the master's clock with the
@@ -46,6 +52,9 @@ struct FuserCameraCounters {
 /// thread (the daemon's loop) makes every call.
 class FusionCore {
  public:
+  /// Poses farther than this from their camera are refused as implausible.
+  static constexpr double kMaxPoseRangeM = 100.0;
+
   /// @p config must have come from parseFuserConfig (valid). @p bus is borrowed and must outlive
   /// the core.
   FusionCore(const FuserConfig& config, MessageBus& bus);
@@ -100,6 +109,7 @@ class FusionCore {
   struct InputChannel;
 
   void onPose(Camera& cam, int64_t masterUtime);
+  bool admitPose(Camera& cam, int64_t masterUtime);
   void onStatus(Camera& cam, int64_t masterUtime);
   Camera* findCamera(const InputChannel& in, int32_t cameraId);
   Target* findOrAddTarget(int32_t targetId);

@@ -264,6 +264,28 @@ TEST_F(FusionCoreTest, AnOutlierIsRejectedAndCountedAndPublishesNothing) {
   EXPECT_EQ(fused().size(), before);
 }
 
+TEST_F(FusionCoreTest, ImplausibleAndBackwardsPosesAreRefusedBeforeTheFilter) {
+  make(testConfig());
+  feedCamera1(10);
+  const std::size_t before = fused().size();
+  const int64_t next = kMasterStart + 10 * kFramePeriodUs;
+  deliver("EDGETRACK_POSE", poseMessage(1, 7, next, {0.1, 0.2, 1e300}));  // absurdly far
+  deliver("EDGETRACK_POSE", poseMessage(1, 7, next, {0.1, 200, 1}));      // 200 m away
+  EXPECT_EQ(dut_->cameraCounters(0).implausible, 2);
+  const int64_t acceptedBefore = dut_->cameraCounters(0).accepted;
+  // A sequence already used by camera 1 for target 7 (another publisher with its id, a replay).
+  lcmt_pose again = poseMessage(1, 7, next, {0.1, 0.2, 1.0});
+  again.sequence = 3;
+  deliver("EDGETRACK_POSE", again);
+  EXPECT_EQ(dut_->cameraCounters(0).sequenceBackwards, 1);
+  EXPECT_EQ(fused().size(), before);
+  EXPECT_EQ(dut_->cameraCounters(0).rejected, 0);
+  // Another target of the same frame has its own sequence.
+  deliver("EDGETRACK_POSE", poseMessage(1, 8, next, {0.1, 0.2, 1.0}));
+  EXPECT_EQ(dut_->cameraCounters(0).sequenceBackwards, 1);
+  EXPECT_EQ(dut_->cameraCounters(0).accepted, acceptedBefore + 1);
+}
+
 TEST_F(FusionCoreTest, AnOutOfSequencePoseIsPlacedAndFlagged) {
   make(testConfig());
   feedCamera1(10);
