@@ -14,12 +14,22 @@ import java.io.IOException;
 import lcm.logging.Log;
 
 public class DumpPoses {
+  // The 21 upper-triangle entries of the 6x6 pose covariance, as edgetrack log2csv names them.
+  static String covarianceHeader() {
+    StringBuilder b = new StringBuilder();
+    for (int i = 0; i < 6; i++) {
+      for (int j = i; j < 6; j++) b.append(",cov_").append(i).append('_').append(j);
+    }
+    return b.toString();
+  }
+
   public static void main(String[] args) throws IOException {
     Log log = new Log(args[0], "r");
     int poses = 0, statuses = 0, truths = 0, running = 0;
     System.out.println("log_utime,channel,sequence,exposure_utime,available_utime,publish_utime,"
         + "publish_wall_utime,camera_id,target_id,target_kind,x_m,y_m,z_m,qw,qx,qy,qz,"
-        + "reprojection_error_px,corner_count,flags,processing_us,covariance_valid,ambiguity,tag_ids");
+        + "reprojection_error_px,corner_count,flags,processing_us,covariance_valid,ambiguity,tag_ids"
+        + covarianceHeader());
     while (true) {
       Log.Event e;
       try {
@@ -44,6 +54,9 @@ public class DumpPoses {
         for (int k = 0; k < m.tag_count; k++) {
           if (k > 0) b.append(';');
           b.append(m.tag_ids[k]);
+        }
+        for (int i = 0; i < 6; i++) {
+          for (int j = i; j < 6; j++) b.append(',').append(m.covariance[i * 6 + j]);
         }
         System.out.println(b);
       } else if (e.channel.equals(args[2])) {
