@@ -563,9 +563,10 @@ class Monitor {
   struct CameraTrack {
     int32_t cameraId = 0;
     int32_t targetId = 0;
-    uint64_t sender = 0;         // the socket whose poses are used (0: unknown)
-    int64_t lastSequence = -1;   // of the latest pose used
-    int64_t lastHeardUtime = 0;  // monitor's clock, latest pose used
+    uint64_t sender = 0;           // the socket whose poses are used (0: unknown)
+    int64_t lastSequence = -1;     // of the latest pose used
+    int64_t lastPublishUtime = 0;  // its publish_utime: one publisher's only grows
+    int64_t lastHeardUtime = 0;    // monitor's clock, latest pose used
     long accepted = 0;
     long lost = 0;         // sequence numbers skipped: lost, or frames without the target
     long backwards = 0;    // sequence not above the latest used (repeat or reorder)
@@ -616,6 +617,7 @@ class Monitor {
       if (silent) ++cam->restarts;
       cam->sender = sender;
       cam->lastSequence = p.sequence - 1;
+      cam->lastPublishUtime = p.publish_utime;
     } else if (sender != cam->sender) {
       ++cam->otherSource;
       if (!cam->warnedOtherSource) {
@@ -627,6 +629,17 @@ class Monitor {
                      p.camera_id, senderName(sender).c_str(), senderName(cam->sender).c_str(),
                      p.camera_id);
       }
+      return false;
+    }
+    if (p.sequence > cam->lastSequence && p.publish_utime < cam->lastPublishUtime) {
+      // Sequences that still grow but a publish clock that goes back: two hosts' clocks
+      // interleaved under one camera id.
+      ++cam->backwards;
+      ++backwards_;
+      warn(backwards_,
+           "WARNING: camera {}: pose #{} published {} us before the one before it (two "
+           "publishers with camera id {} interleaved?); not used",
+           p.camera_id, p.sequence, cam->lastPublishUtime - p.publish_utime, p.camera_id);
       return false;
     }
     if (p.sequence <= cam->lastSequence) {
@@ -648,11 +661,13 @@ class Monitor {
            "out of order",
            p.camera_id, p.sequence, p.exposure_utime, p.available_utime, p.publish_utime);
       cam->lastSequence = p.sequence;
+      cam->lastPublishUtime = p.publish_utime;
       cam->lastHeardUtime = now;
       return false;
     }
     cam->lost += p.sequence - cam->lastSequence - 1;
     cam->lastSequence = p.sequence;
+    cam->lastPublishUtime = p.publish_utime;
     cam->lastHeardUtime = now;
     ++cam->accepted;
     if (!cam->warnedLoss && cam->lost >= 10 && cam->lost > cam->accepted) {

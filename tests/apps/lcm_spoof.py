@@ -31,9 +31,9 @@ def crash_packet():
     return header + bytes(547 - len(header))
 
 
-def pose(sequence, camera_id=3, target_id=7, z=0.5, exposure_age_us=5000):
+def pose(sequence, camera_id=3, target_id=7, z=0.5, exposure_age_us=5000, clock_offset_us=0):
     m = lcmt_pose()
-    t = now_us()
+    t = now_us() + clock_offset_us
     m.sequence = sequence
     m.exposure_utime = t - exposure_age_us
     m.available_utime = t - 1000
@@ -76,6 +76,7 @@ def main():
     send(a, pose(31, z=-5.0))                  # behind the camera
     send(a, pose(32, z=1e300))                 # absurdly far
     send(a, pose(33, exposure_age_us=5_000_000))  # exposed 5 s before publication
+    send(a, pose(34, clock_offset_us=-3_000_000))  # in sequence, but another host's clock
     send(b, pose(100))                         # a second publisher claiming camera 3
     send(b, pose(1, camera_id=4))              # another camera: fine
     send(b, pose(2, camera_id=4))

@@ -41,7 +41,7 @@ python3 "$(dirname "$0")/lcm_spoof.py" 239.255.76.67 7667 poses
 wait "$monitor"
 rc=$?
 [ "$rc" -eq 0 ] && pass "monitor exits 0 after the spoofed poses" || fail "monitor exit $rc"
-for want in "poses 13" "implausible 2" "backwards 1" "other_source 1" "stale 1" "lost 19"; do
+for want in "poses 13" "implausible 2" "backwards 2" "other_source 1" "stale 1" "lost 19"; do
   set -- $want
   got=$(summary_field "$1")
   [ "$got" = "$2" ] && pass "summary $1 = $2" || fail "summary $1 = '$got', wanted $2"
@@ -50,6 +50,7 @@ expect_in "$tmp/monitor.err" "behind the camera" "z = -5 m is refused with the r
 expect_in "$tmp/monitor.err" "farther than 100 m" "z = 1e300 m is refused with the reason"
 expect_in "$tmp/monitor.err" "sequence went back from 10 to 5" "a backwards sequence is warned about"
 expect_in "$tmp/monitor.err" "two publishers use camera id 3" "a second source is warned about"
+expect_in "$tmp/monitor.err" "pose #34 published" "a publish clock going back is warned about"
 expect_in "$tmp/monitor.err" "stale" "a stale exposure is warned about"
 python3 - "$tmp/monitor.out" <<'PY' && pass "per-camera counts in --json" || fail "per-camera counts"
 import json, sys
@@ -64,6 +65,6 @@ start_monitor text --timeout 3
 python3 "$(dirname "$0")/lcm_spoof.py" 239.255.76.67 7667 poses
 wait "$monitor"
 expect_in "$tmp/text.out" "pose    camera 3 #1 " "pose lines name the camera"
-expect_in "$tmp/text.out" "refused 2 implausible, 1 backwards, 1 from a second source, 1 stale" \
+expect_in "$tmp/text.out" "refused 2 implausible, 2 backwards, 1 from a second source, 1 stale" \
   "the text summary counts what was refused"
 finish
