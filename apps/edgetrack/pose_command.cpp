@@ -11,8 +11,10 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "apps/common/annotate.h"
 #include "apps/common/config.h"
 #include "apps/common/exit_codes.h"
 #include "apps/common/image_file.h"
@@ -33,8 +35,33 @@ struct PoseOptions {
   std::string board = "9x6:0.005";
   bool boardGiven = false;
   double maxReprojectionPx = 1.0;
+  std::string annotateDir;  // empty: no annotated pictures
   std::vector<std::string> images;
 };
+
+// DIR/<name>.jpg for a JPEG input, DIR/<name>.png otherwise, what the tracker saw drawn on it.
+bool writeAnnotated(const std::string& dir, const std::string& imagePath, const cv::Mat& gray,
+                    const CameraModel& camera, const TrackResult& result,
+                    const std::vector<AnnotationTarget>& targets, std::string* error) {
+  const std::filesystem::path in(imagePath);
+  std::string ext = in.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const bool jpeg = ext == ".jpg" || ext == ".jpeg";
+  const std::filesystem::path out =
+      std::filesystem::path(dir) / (in.stem().string() + (jpeg ? ".jpg" : ".png"));
+  cv::Mat bgr;
+  cv::cvtColor(gray, bgr, cv::COLOR_GRAY2BGR);
+  annotateImage(bgr, 1.0, camera, result, targets);
+  bool written = false;
+  try {
+    written = cv::imwrite(out.string(), bgr);
+  } catch (const cv::Exception& e) {
+    *error = fmt::format("{}: {}", out.string(), e.what());
+    return false;
+  }
+  if (!written) *error = fmt::format("{}: cannot write", out.string());
+  return written;
+}
 
 void printLine(const nlohmann::json& line) {
   std::fputs(line.dump().c_str(), stdout);
@@ -165,6 +192,18 @@ int runPose(const PoseOptions& o) {
     return kExitRuntime;
   }
 
+  std::vector<AnnotationTarget> drawn;
+  if (!o.annotateDir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.annotateDir, ec);
+    if (ec || !std::filesystem::is_directory(o.annotateDir)) {
+      std::fprintf(stderr, "edgetrack pose: --annotate %s: %s\n", o.annotateDir.c_str(),
+                   ec ? ec.message().c_str() : "not a folder");
+      return kExitCantCreate;
+    }
+    drawn = annotationTargets(config);
+  }
+
   int exitCode = kExitOk;
   TrackResult result;
   for (const std::string& path : o.images) {
@@ -191,6 +230,13 @@ int runPose(const PoseOptions& o) {
     view.format = PixelFormat::kGray8;
     tracker->reset();  // unrelated pictures: nothing carries over
     tracker->process(view, result);
+    if (!o.annotateDir.empty()) {
+      std::string writeError;
+      if (!writeAnnotated(o.annotateDir, path, gray, *camera, result, drawn, &writeError)) {
+        std::fprintf(stderr, "edgetrack pose: --annotate: %s\n", writeError.c_str());
+        exitCode = kExitCantCreate;
+      }
+    }
     for (uint32_t i = 0; i < result.count; ++i) {
       const TargetObservation& obs = result.targets[i];
       nlohmann::json line = {{"image", path}};
@@ -241,6 +287,9 @@ CommandRunner addPoseCommand(CLI::App& app) {
   sub->add_option("--max-reprojection-px", options->maxReprojectionPx,
                   "report not found above this RMS reprojection error")
       ->capture_default_str();
+  sub->add_option("--annotate", options->annotateDir,
+                  "write DIR/<image name>.png (.jpg for JPEG inputs) with the corners, axes, tag "
+                  "outlines and a caption (or why not found) drawn on each image");
   sub->add_option("images", options->images, "image files")->required();
   return [options, board] {
     options->boardGiven = board->count() > 0;
