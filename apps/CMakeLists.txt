@@ -4,7 +4,7 @@ find_package(nlohmann_json 3 REQUIRED)
 # What both programs share: configuration and the set-up of a pipeline from it.
 add_library(edgetrack_app STATIC common/config.cpp common/tag_layout_file.cpp common/tag_sheet.cpp
                                  common/setup.cpp common/bench_frames.cpp common/image_file.cpp
-                                 common/annotate.cpp)
+                                 common/annotate.cpp common/snapshot_worker.cpp)
 target_include_directories(edgetrack_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_app PUBLIC edgetrack_pipeline edgetrack_sim edgetrack_tracker
                                            edgetrack_transport edgetrack_capture edgetrack_v4l2

@@ -82,6 +82,8 @@ int Pipeline::step(int timeoutMs) {
   // Ground truth first: a monitor that sees a pose has already seen the truth of its frame.
   if (view.truth != nullptr) publishTruth(view);
   if (trackRc == 0) publishObservations(view);
+  // After the poses are out: whatever the observer does costs them no latency.
+  if (trackRc == 0 && observer_ != nullptr) observer_->onFrame(view, result_);
   return 0;
 }
 

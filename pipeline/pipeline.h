@@ -32,6 +32,15 @@ struct PipelineOptions {
   std::optional<Pose> worldFromCamera;
 };
 
+/// Sees each tracked frame with its result, inside Pipeline::step on the frame loop, before the
+/// frame goes back to its source (the view is valid only during the call). It must neither block
+/// nor allocate: it is on the frame path.
+class FrameObserver {
+ public:
+  virtual ~FrameObserver() = default;
+  virtual void onFrame(const FrameView& frame, const TrackResult& result) = 0;
+};
+
 /// One camera's pipeline. Everything it needs per frame (messages, the track result, latency
 /// histogram) is allocated in the constructor; step() itself does not allocate, apart from what the
 /// tracker's full search does (see docs/DESIGN.md).
@@ -56,6 +65,10 @@ class Pipeline {
   void setTagDetectors(const std::vector<std::shared_ptr<AprilTagDetector>>* detectors) {
     tagDetectors_ = detectors;
   }
+
+  /// Shown every frame the tracker accepted (borrowed; must outlive the pipeline, or be reset to
+  /// nullptr first). nullptr: none.
+  void setFrameObserver(FrameObserver* observer) { observer_ = observer; }
 
   /// The state reported on the status channel (lcmt_status::STATE_*).
   void setState(int8_t state);
@@ -83,6 +96,7 @@ class Pipeline {
   int8_t state_ = lcmt_status::STATE_STARTING;
   int64_t stateSinceUtime_ = 0;  ///< when state_ last changed (time_in_state_us)
   const std::vector<std::shared_ptr<AprilTagDetector>>* tagDetectors_ = nullptr;
+  FrameObserver* observer_ = nullptr;
   int64_t detectionCpuUsAtIntervalStart_ = 0;
   uint64_t framesProcessed_ = 0;
   uint64_t posesPublished_ = 0;

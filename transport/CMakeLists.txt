@@ -2,7 +2,8 @@
 # Transport: LCM message types (C++ and Java bindings generated at build time) and the publisher.
 
 # Debian's LCM 1.3.1 ships no lcm_wrap_types, so the lcm-gen rules are written out here.
-set(EDGETRACK_LCM_TYPES lcmt_pose lcmt_status lcmt_truth lcmt_fused_target lcmt_fusion_status)
+set(EDGETRACK_LCM_TYPES lcmt_pose lcmt_status lcmt_truth lcmt_fused_target lcmt_fusion_status
+                        lcmt_snapshot)
 set(lcm_gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
 set(lcm_java_dir ${CMAKE_CURRENT_BINARY_DIR}/java)
 set(lcm_files)
@@ -31,6 +32,7 @@ target_link_libraries(edgetrack_lcmtypes INTERFACE lcm::lcm)
 add_dependencies(edgetrack_lcmtypes edgetrack_lcm_cpp)
 
 add_library(edgetrack_transport STATIC lcm_bus.cpp publisher.cpp latency_stats.cpp decode.cpp
+                                       snapshot_codec.cpp
                                        status_names.cpp lcm_url.cpp)
 target_include_directories(edgetrack_transport PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_transport PUBLIC edgetrack_lcmtypes lcm::lcm edgetrack_common)

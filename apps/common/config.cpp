@@ -423,6 +423,31 @@ DaemonConfig readConfig(const toml::value& root, const std::string& file) {
     }
     r.finish();
   }
+  if (const toml::value* t = top.find("snapshot")) {
+    TableReader r(*t, "snapshot", file);
+    r.getBool("enabled", c.snapshot.enabled);
+    r.getDouble("period_s", c.snapshot.periodS, 0.05, 3600.0);
+    r.getString("channel", c.snapshot.channel);
+    r.getInt("max_width", c.snapshot.maxWidth, 16, 8192);
+    r.getInt("jpeg_quality", c.snapshot.jpegQuality, 1, 100);
+    if (const toml::value* v = r.find("channel")) {
+      if (c.snapshot.channel.empty()) r.fail(*v, "channel", "must not be empty");
+      if (c.snapshot.channel.size() > kMaxLcmChannelBytes) {
+        r.fail(*v, "channel",
+               fmt::format("must be at most {} bytes (LCM's limit), got {}", kMaxLcmChannelBytes,
+                           c.snapshot.channel.size()));
+      }
+    }
+    for (const std::string* other : {&c.lcm.poseChannel, &c.lcm.statusChannel, &c.lcm.truthChannel,
+                                     &c.lcm.worldTruthChannel}) {
+      if (*other == c.snapshot.channel) {
+        const toml::value* v = r.find("channel");
+        r.fail(v ? *v : *t, "channel",
+               fmt::format("must differ from the [lcm] channels (\"{}\" is one)", *other));
+      }
+    }
+    r.finish();
+  }
   top.finish();
   return c;
 }
@@ -538,6 +563,11 @@ std::string formatConfig(const DaemonConfig& c) {
   if (c.lcm.worldTruthChannel != LcmConfig{}.worldTruthChannel) {
     out += fmt::format("world_truth_channel = \"{}\"\n", c.lcm.worldTruthChannel);
   }
+  const SnapshotConfig& snap = c.snapshot;
+  out += fmt::format(
+      "\n[snapshot]\nenabled = {}\nperiod_s = {}\nchannel = \"{}\"\nmax_width = {}\n"
+      "jpeg_quality = {}\n",
+      snap.enabled, snap.periodS, snap.channel, snap.maxWidth, snap.jpegQuality);
   return out;
 }
 

@@ -144,6 +144,16 @@ struct LcmConfig {
   std::string worldTruthChannel = "EDGETRACK_WORLD_TRUTH";
 };
 
+/// [snapshot]: a low-rate annotated JPEG of the camera's view on its own channel (lcmt_snapshot),
+/// for people watching (edgetrack view); encoded off the frame path by a worker thread.
+struct SnapshotConfig {
+  bool enabled = false;
+  double periodS = 1.0;  ///< at most one snapshot per period
+  std::string channel = "EDGETRACK_SNAPSHOT";
+  int maxWidth = 640;    ///< pixels: frames wider than this are downscaled to it
+  int jpegQuality = 80;  ///< libjpeg quality, 1..100
+};
+
 struct DaemonConfig {
   std::string path;  ///< the file it was read from
   uint16_t cameraId = 0;
@@ -155,6 +165,7 @@ struct DaemonConfig {
   std::vector<TargetConfig> targets;
   AprilTagConfig apriltag;
   LcmConfig lcm;
+  SnapshotConfig snapshot;
   double statusPeriodS = 1.0;
   double maxReprojectionPx = 1.0;  ///< poses with a larger RMS reprojection error are not published
   std::string logLevel = "info";

@@ -42,6 +42,26 @@ std::unique_ptr<Session> Session::start(const DaemonConfig& config,
   s->pipeline_ =
       std::make_unique<Pipeline>(*s->parts_->source, *s->parts_->tracker, *s->publisher_, options);
   s->pipeline_->setTagDetectors(&s->parts_->tagDetectors);
+  if (config.snapshot.enabled) {
+    s->snapshotBus_ = LcmBus::create(config.lcm.url, &busError);
+    std::string snapshotError;
+    if (s->snapshotBus_) {
+      s->snapshot_ = SnapshotWorker::create(
+          config.snapshot, s->parts_->tracker->camera(), annotationTargets(config), config.cameraId,
+          options.clockOffsetUs, *s->snapshotBus_, &snapshotError);
+    } else {
+      snapshotError = fmt::format("snapshot: LCM: {}", busError);
+    }
+    if (!s->snapshot_) {
+      *error = snapshotError;
+      *exitCode = kExitRuntime;
+      return nullptr;
+    }
+    s->pipeline_->setFrameObserver(s->snapshot_.get());
+    spdlog::info("snapshot: {}x{} JPEG (quality {}) at most every {} s on {}",
+                 s->snapshot_->width(), s->snapshot_->height(), config.snapshot.jpegQuality,
+                 config.snapshot.periodS, config.snapshot.channel);
+  }
 
   FrameSource& source = *s->parts_->source;
   if (const int rc = source.start(); rc < 0) {

@@ -9,8 +9,9 @@
 #include <vector>
 
 #include "apps/common/config.h"
-#include "pipeline/pipeline.h"
 #include "apps/common/setup.h"
+#include "apps/common/snapshot_worker.h"
+#include "pipeline/pipeline.h"
 #include "transport/lcm_bus.h"
 #include "transport/publisher.h"
 
@@ -54,6 +55,9 @@ class Session {
   std::unique_ptr<PipelineParts> parts_;
   std::unique_ptr<LcmBus> bus_;
   std::unique_ptr<Publisher> publisher_;
+  // [snapshot]: its own LCM instance, published on from the worker's thread only.
+  std::unique_ptr<LcmBus> snapshotBus_;
+  std::unique_ptr<SnapshotWorker> snapshot_;
   std::unique_ptr<Pipeline> pipeline_;
   bool started_ = false;
   int64_t lastLineUtime_ = 0;
