@@ -34,7 +34,25 @@ add_executable(edgetrack edgetrack/main.cpp edgetrack/monitor.cpp edgetrack/pose
                          edgetrack/render_command.cpp edgetrack/spy_command.cpp
                          edgetrack/log2csv_command.cpp edgetrack/sweep_command.cpp
                          edgetrack/calibrate_command.cpp edgetrack/list_cameras_command.cpp
-                         edgetrack/print_tags_command.cpp edgetrack/extrinsics_command.cpp)
+                         edgetrack/print_tags_command.cpp edgetrack/extrinsics_command.cpp
+                         edgetrack/view_command.cpp edgetrack/view_state.cpp
+                         ${PROJECT_BINARY_DIR}/generated/apps/edgetrack/view_page.h)
+# edgetrack view's page, compiled in: the program serves it with no file beside it.
+add_custom_command(
+  OUTPUT ${PROJECT_BINARY_DIR}/generated/apps/edgetrack/view_page.h
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${CMAKE_CURRENT_SOURCE_DIR}/edgetrack/view/index.html
+          -DOUTPUT=${PROJECT_BINARY_DIR}/generated/apps/edgetrack/view_page.h -DNAME=kViewPage -P
+          ${PROJECT_SOURCE_DIR}/cmake/embed_file.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/edgetrack/view/index.html
+          ${PROJECT_SOURCE_DIR}/cmake/embed_file.cmake
+  COMMENT "Embedding edgetrack view's page"
+  VERBATIM)
+# Included as "apps/edgetrack/view_page.h"; not under apps/ of the build folder, where the
+# program itself is apps/edgetrack.
+target_include_directories(edgetrack PRIVATE ${PROJECT_BINARY_DIR}/generated)
+# Debian builds cpp-httplib as a shared library (libcpp-httplib0.11), found with pkg-config.
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+target_link_libraries(edgetrack PRIVATE PkgConfig::CPP_HTTPLIB)
 include(GNUInstallDirs)
 target_compile_definitions(edgetrack PRIVATE
                            EDGETRACK_INSTALL_JAVA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/java")

@@ -18,6 +18,8 @@ pkgs=(
   systemd dpkg-dev libjchart2d-java
   xvfb default-jre python3-pil  # tests/deploy: lcm-spy (Swing: the non-headless JRE) under Xvfb
   libceres-dev  # calibration/: the joint extrinsics least-squares
+  libcpp-httplib-dev  # edgetrack view: the HTTP server (header-only)
+  chromium  # the view's browser test (headless)
   libcli11-dev libtoml11-dev libspdlog-dev libfmt-dev libeigen3-dev nlohmann-json3-dev
   iproute2 util-linux
   python3 python3-matplotlib python3-numpy

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // edgetrack: the command-line tool (monitor, pose, render, spy, log2csv, sweep, calibrate,
-// extrinsics).
+// extrinsics, view).
 #include <map>
 #include <string>
 
@@ -14,6 +14,7 @@ CommandRunner addCalibrateCommand(CLI::App& app);    // calibrate_command.cpp
 CommandRunner addListCamerasCommand(CLI::App& app);  // list_cameras_command.cpp
 CommandRunner addPrintTagsCommand(CLI::App& app);    // print_tags_command.cpp
 CommandRunner addExtrinsicsCommand(CLI::App& app);   // extrinsics_command.cpp
+CommandRunner addViewCommand(CLI::App& app);         // view_command.cpp
 }  // namespace edgetrack
 
 int main(int argc, char** argv) {
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   add(addListCamerasCommand);
   add(addPrintTagsCommand);
   add(addExtrinsicsCommand);
+  add(addViewCommand);
   CLI11_PARSE(app, argc, argv);
   for (auto& [sub, run] : runners) {
     if (sub->parsed()) return run();

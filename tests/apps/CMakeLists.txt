@@ -28,3 +28,9 @@ endforeach()
 # The two LCM tests bind the same multicast port, each in its own namespace; no clash, but they
 # are heavy on two cores, so they run one at a time.
 set_tests_properties(apps_daemon_lcm_test apps_tags_cli_test PROPERTIES RUN_SERIAL TRUE)
+
+# edgetrack view in headless chromium; the screenshot stays in the build folder for CI to keep.
+add_test(NAME apps_view_browser_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/view_browser_test.sh)
+set_tests_properties(apps_view_browser_test PROPERTIES
+                     ENVIRONMENT "${tools_env};ARTIFACTS=${PROJECT_BINARY_DIR}/artifacts"
+                     LABELS "apps;e2e" TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
