@@ -21,7 +21,7 @@ set(tools_env "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edge
               "TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;PYTHONPATH=${PROJECT_BINARY_DIR}/python;"
               "PYTHONDONTWRITEBYTECODE=1")
 foreach(script cli_errors_test pose_cli_test daemon_lcm_test tags_cli_test monitor_cli_test
-               monitor_lcm_test log2csv_test)
+               monitor_lcm_test log2csv_test annotate_cli_test)
   add_test(NAME apps_${script} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
   set_tests_properties(apps_${script} PROPERTIES ENVIRONMENT "${tools_env}" LABELS "apps;e2e"
                                                  TIMEOUT 300)
@@ -30,3 +30,9 @@ endforeach()
 # are heavy on two cores, so they run one at a time.
 set_tests_properties(apps_daemon_lcm_test apps_tags_cli_test apps_monitor_lcm_test PROPERTIES
                      RUN_SERIAL TRUE)
+
+# edgetrack view in headless chromium; the screenshot stays in the build folder for CI to keep.
+add_test(NAME apps_view_browser_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/view_browser_test.sh)
+set_tests_properties(apps_view_browser_test PROPERTIES
+                     ENVIRONMENT "${tools_env};ARTIFACTS=${PROJECT_BINARY_DIR}/artifacts"
+                     LABELS "apps;e2e" TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
