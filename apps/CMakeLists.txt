@@ -36,12 +36,13 @@ add_executable(edgetrack edgetrack/main.cpp edgetrack/monitor.cpp edgetrack/pose
                          edgetrack/print_tags_command.cpp edgetrack/extrinsics_command.cpp)
 include(GNUInstallDirs)
 target_compile_definitions(edgetrack PRIVATE
-                           EDGETRACK_INSTALL_JAVA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/java")
+                           EDGETRACK_INSTALL_JAVA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/java"
+                           EDGETRACK_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}")
 target_link_libraries(edgetrack PRIVATE edgetrack_app edgetrack_calibration CLI11::CLI11 nlohmann_json::nlohmann_json
                                         ${OpenCV_LIBS})
 
 # The test bed (testbed/): `edgetrack sweep` and `edgetrack calibrate`; --plot finds
-# tools/plot_sweep.py in the source tree by default.
+# plot_sweep.py where it is installed (share/edgetrack), else in the source tree's tools/.
 target_link_libraries(edgetrack PRIVATE edgetrack_testbed)
 target_compile_definitions(edgetrack PRIVATE EDGETRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

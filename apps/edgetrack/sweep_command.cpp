@@ -34,8 +34,28 @@ struct SweepOptions {
   bool check = false;
   bool plot = false;
   bool list = false;
-  std::string plotScript = EDGETRACK_SOURCE_DIR "/tools/plot_sweep.py";
+  std::string plotScript;  // empty: findPlotScript()
 };
+
+// Where tools/plot_sweep.py is, in order: next to an installed program (PREFIX/bin/edgetrack ->
+// PREFIX/share/edgetrack); the configured install location; the source tree this was built from.
+// Empty if none exists.
+std::string findPlotScript() {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  std::vector<fs::path> candidates;
+  if (!ec) {
+    candidates.push_back(
+        (exe.parent_path() / "../share/edgetrack/plot_sweep.py").lexically_normal());
+  }
+  candidates.emplace_back(EDGETRACK_INSTALL_DATA_DIR "/edgetrack/plot_sweep.py");
+  candidates.emplace_back(EDGETRACK_SOURCE_DIR "/tools/plot_sweep.py");
+  for (const fs::path& c : candidates) {
+    if (fs::is_regular_file(c, ec)) return c.string();
+  }
+  return {};
+}
 
 // A bar with the time left on a terminal; nothing otherwise (logs and CI stay clean).
 class Progress {
@@ -172,10 +192,17 @@ int runSweepCommand(const SweepOptions& o) {
   std::printf("%s%s\n%s", header.c_str(), table.c_str(), targetText.c_str());
   std::printf("wrote %s/samples.csv, summary.csv, summary.md, targets.txt\n", outDir.c_str());
   if (o.plot) {
-    const int rc = runPlot(o.plotScript, outDir);
+    const std::string script = o.plotScript.empty() ? findPlotScript() : o.plotScript;
+    if (script.empty()) {
+      std::fprintf(stderr,
+                   "edgetrack sweep: plot_sweep.py not found (looked in ../share/edgetrack next to "
+                   "this program, %s/edgetrack and %s/tools; give --plot-script)\n",
+                   EDGETRACK_INSTALL_DATA_DIR, EDGETRACK_SOURCE_DIR);
+      return kExitRuntime;
+    }
+    const int rc = runPlot(script, outDir);
     if (rc != 0) {
-      std::fprintf(stderr, "edgetrack sweep: plotting failed (%s exited %d)\n",
-                   o.plotScript.c_str(), rc);
+      std::fprintf(stderr, "edgetrack sweep: plotting failed (%s exited %d)\n", script.c_str(), rc);
       return kExitRuntime;
     }
   }
@@ -213,7 +240,9 @@ CommandRunner addSweepCommand(CLI::App& app) {
       ->delimiter(',');
   sub->add_flag("--check", o->check, "exit 1 if any of the preset's targets is missed");
   sub->add_flag("--plot", o->plot, "write PNG plots with tools/plot_sweep.py (matplotlib)");
-  sub->add_option("--plot-script", o->plotScript, "the plotting script")->capture_default_str();
+  sub->add_option("--plot-script", o->plotScript,
+                  "the plotting script (default: plot_sweep.py in share/edgetrack of the install, "
+                  "else the source tree's tools/)");
   sub->add_flag("--list", o->list, "list the built-in presets");
   return [o] { return runSweepCommand(*o); };
 }
