@@ -41,7 +41,7 @@ install(DIRECTORY ${edgetrack_gen_dir} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.hpp")
 install(FILES ${edgetrack_lcm_files} DESTINATION ${CMAKE_INSTALL_DATADIR}/edgetrack/lcmtypes)
 if(TARGET edgetrack_lcm_java)
-  install(FILES ${PROJECT_BINARY_DIR}/transport/edgetrack_lcmtypes.jar
+  install(FILES ${PROJECT_BINARY_DIR}/transport/edgetrack-lcmtypes.jar
           DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
 endif()
 # The Python package (python/CMakeLists.txt builds it). EDGETRACK_PYTHON_INSTALL_DIR empty (the

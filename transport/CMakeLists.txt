@@ -35,12 +35,12 @@ add_library(edgetrack_transport STATIC lcm_bus.cpp publisher.cpp latency_stats.c
 target_include_directories(edgetrack_transport PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(edgetrack_transport PUBLIC edgetrack_lcmtypes lcm::lcm edgetrack_common)
 
-# Java bindings in a jar, so lcm-spy can decode our channels (CLASSPATH=edgetrack_lcmtypes.jar).
+# Java bindings in a jar, so lcm-spy can decode our channels (CLASSPATH=edgetrack-lcmtypes.jar).
 find_program(EDGETRACK_JAVAC javac)
 find_program(EDGETRACK_JAR jar)
 find_file(EDGETRACK_LCM_JAR lcm.jar PATHS /usr/share/java /usr/local/share/java)
 if(EDGETRACK_JAVAC AND EDGETRACK_JAR AND EDGETRACK_LCM_JAR)
-  set(lcm_types_jar ${CMAKE_CURRENT_BINARY_DIR}/edgetrack_lcmtypes.jar)
+  set(lcm_types_jar ${CMAKE_CURRENT_BINARY_DIR}/edgetrack-lcmtypes.jar)
   add_custom_command(
     OUTPUT ${lcm_types_jar}
     BYPRODUCTS ${lcm_java_sources}
@@ -52,10 +52,10 @@ if(EDGETRACK_JAVAC AND EDGETRACK_JAR AND EDGETRACK_LCM_JAR)
             ${lcm_java_sources}
     COMMAND ${EDGETRACK_JAR} cf ${lcm_types_jar} -C ${lcm_java_dir}/classes .
     DEPENDS ${lcm_files} ${LCM_GEN}
-    COMMENT "lcm-gen + javac: edgetrack_lcmtypes.jar for lcm-spy"
+    COMMENT "lcm-gen + javac: edgetrack-lcmtypes.jar for lcm-spy"
     VERBATIM)
   add_custom_target(edgetrack_lcm_java ALL DEPENDS ${lcm_types_jar})
 else()
-  message(STATUS "edgetrack: javac, jar or lcm.jar not found; skipping edgetrack_lcmtypes.jar "
+  message(STATUS "edgetrack: javac, jar or lcm.jar not found; skipping edgetrack-lcmtypes.jar "
                  "(lcm-spy will not decode edgetrack channels)")
 endif()

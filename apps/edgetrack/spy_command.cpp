@@ -47,9 +47,9 @@ std::string findTypesJar() {
   const fs::path dir = ec ? fs::path() : exe.parent_path();
   return firstExisting({
       envOr("EDGETRACK_LCMTYPES_JAR"),
-      dir.empty() ? "" : (dir / "../share/java/edgetrack_lcmtypes.jar").lexically_normal().string(),
-      dir.empty() ? "" : (dir / "../transport/edgetrack_lcmtypes.jar").lexically_normal().string(),
-      EDGETRACK_INSTALL_JAVA_DIR "/edgetrack_lcmtypes.jar",
+      dir.empty() ? "" : (dir / "../share/java/edgetrack-lcmtypes.jar").lexically_normal().string(),
+      dir.empty() ? "" : (dir / "../transport/edgetrack-lcmtypes.jar").lexically_normal().string(),
+      EDGETRACK_INSTALL_JAVA_DIR "/edgetrack-lcmtypes.jar",
   });
 }
 
@@ -64,7 +64,7 @@ int run(const SpyOptions& o) {
   const std::string typesJar = findTypesJar();
   if (typesJar.empty()) {
     std::fprintf(stderr,
-                 "edgetrack spy: edgetrack_lcmtypes.jar not found (looked next to this program, "
+                 "edgetrack spy: edgetrack-lcmtypes.jar not found (looked next to this program, "
                  "in the build tree and in " EDGETRACK_INSTALL_JAVA_DIR
                  "; set "
                  "EDGETRACK_LCMTYPES_JAR)\n");

@@ -23,7 +23,7 @@ if(TARGET edgetrack_lcm_java)
   set_tests_properties(
     deploy_record_replay_test
     PROPERTIES ENVIRONMENT
-               "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edgetrack>;NETNS_RUN=${PROJECT_SOURCE_DIR}/tools/netns-run.sh;LCM_TYPES_JAR=${PROJECT_BINARY_DIR}/transport/edgetrack_lcmtypes.jar;LCM_JAR=${EDGETRACK_LCM_JAR};JAVAC=${EDGETRACK_JAVAC};JAVA=java;JAVA_SRC=${CMAKE_CURRENT_SOURCE_DIR}/java/DumpPoses.java"
+               "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edgetrack>;NETNS_RUN=${PROJECT_SOURCE_DIR}/tools/netns-run.sh;LCM_TYPES_JAR=${PROJECT_BINARY_DIR}/transport/edgetrack-lcmtypes.jar;LCM_JAR=${EDGETRACK_LCM_JAR};JAVAC=${EDGETRACK_JAVAC};JAVA=java;JAVA_SRC=${CMAKE_CURRENT_SOURCE_DIR}/java/DumpPoses.java"
                RUN_SERIAL TRUE TIMEOUT 300)
 endif()
 

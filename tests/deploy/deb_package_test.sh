@@ -35,7 +35,7 @@ for path in ./usr/bin/edgetrackd ./usr/bin/edgetrack ./usr/lib/systemd/system/ed
   ./usr/lib/systemd/system/edgetrackd@.service \
   ./etc/edgetrack/edgetrackd.toml ./usr/share/edgetrack/lcmtypes/lcmt_pose.lcm \
   ./usr/include/edgetrack/lcmt_pose.hpp ./usr/include/edgetrack_lcmt_pose.h \
-  ./usr/share/java/edgetrack_lcmtypes.jar ./usr/share/doc/edgetrack/examples/99-edgetrack-camera.rules \
+  ./usr/share/java/edgetrack-lcmtypes.jar ./usr/share/doc/edgetrack/examples/99-edgetrack-camera.rules \
   ./usr/lib/python3/dist-packages/edgetrack/__init__.py \
   ./usr/lib/python3/dist-packages/edgetrack/lcmt_pose.py \
   ./usr/lib/python3/dist-packages/edgetrack/subscriber.py \
@@ -62,7 +62,7 @@ expect_exit 0 "installed edgetrackd --check-config /etc/edgetrack/edgetrackd.tom
   /usr/bin/edgetrackd --check-config /etc/edgetrack/edgetrackd.toml
 expect_exit 0 "installed edgetrack spy finds the installed jar" -- env -u EDGETRACK_LCMTYPES_JAR \
   /usr/bin/edgetrack spy --print-command
-expect_in "$tmp/out" "/usr/share/java/edgetrack_lcmtypes.jar" "spy puts /usr/share/java/edgetrack_lcmtypes.jar on the class path"
+expect_in "$tmp/out" "/usr/share/java/edgetrack-lcmtypes.jar" "spy puts /usr/share/java/edgetrack-lcmtypes.jar on the class path"
 # Debian's python3 finds the package with no PYTHONPATH, and decodes without an LCM module.
 expect_exit 0 "installed Python package imports and decodes" -- env -u PYTHONPATH -C / \
   /usr/bin/python3 -c 'import sys, edgetrack.subscriber as s

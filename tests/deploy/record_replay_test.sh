@@ -59,7 +59,7 @@ expect_in "$tmp/session.csv" "log_utime,channel,sequence" "CSV has its header"
 # Java side: compile the decoder against the jar this build made, decode the same log.
 mkdir -p "$tmp/java"
 if "$JAVAC" -nowarn -d "$tmp/java" -cp "$LCM_JAR:$LCM_TYPES_JAR" "$JAVA_SRC" 2>"$tmp/javac.err"; then
-  pass "Java decoder compiles against edgetrack_lcmtypes.jar"
+  pass "Java decoder compiles against edgetrack-lcmtypes.jar"
 else
   fail "javac: $(head -5 "$tmp/javac.err")"
 fi

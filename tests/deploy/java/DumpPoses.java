@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
-// Decodes an lcm-logger log with the generated Java classes (edgetrack_lcmtypes.jar) over lcm.jar.
+// Decodes an lcm-logger log with the generated Java classes (edgetrack-lcmtypes.jar) over lcm.jar.
 //
 // Prints every lcmt_pose as a CSV row with the columns `edgetrack log2csv` writes (the C++ side),
 // so the test can compare the two field by field; counts lcmt_status and lcmt_truth messages and
 // checks a few of their fields. Any message that fails to decode (a fingerprint or size mismatch
 // between the Java and C++ types) is an error: exit 1.
-// Usage: java -cp lcm.jar:edgetrack_lcmtypes.jar:. DumpPoses LOG POSE_CH STATUS_CH TRUTH_CH
+// Usage: java -cp lcm.jar:edgetrack-lcmtypes.jar:. DumpPoses LOG POSE_CH STATUS_CH TRUTH_CH
 import edgetrack.lcmt_pose;
 import edgetrack.lcmt_status;
 import edgetrack.lcmt_truth;
