@@ -47,6 +47,25 @@ add_library(lcm::lcm UNKNOWN IMPORTED)
 set_target_properties(lcm::lcm PROPERTIES IMPORTED_LOCATION "${LCM_LIBRARY}"
                                           INTERFACE_INCLUDE_DIRECTORIES "${LCM_INCLUDE_DIR}")
 
+# Install rules without a COMPONENT belong to the package edgetrack (component runtime); the
+# -dev package's name COMPONENT dev (cmake/packaging.cmake).
+set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME runtime)
+# Libraries go to Debian's multiarch folder (lib/x86_64-linux-gnu) under every prefix, not only
+# under /usr as GNUInstallDirs chooses: the package (prefix /usr) and `cmake --install` (/usr/local)
+# then lay out alike, and Debian's linker, pkg-config and find_package search both. A
+# CMAKE_INSTALL_LIBDIR given on the command line stays; a cache from before this rule, holding
+# GNUInstallDirs' "lib", is moved on once.
+if(CMAKE_LIBRARY_ARCHITECTURE AND EXISTS /etc/debian_version AND NOT EDGETRACK_LIBDIR_CHOSEN)
+  if(NOT DEFINED CACHE{CMAKE_INSTALL_LIBDIR}
+     OR (DEFINED CACHE{_GNUInstallDirs_LAST_CMAKE_INSTALL_PREFIX}
+         AND "$CACHE{CMAKE_INSTALL_LIBDIR}" STREQUAL "lib"))
+    set(CMAKE_INSTALL_LIBDIR lib/${CMAKE_LIBRARY_ARCHITECTURE}
+        CACHE PATH "Object code libraries (LIBDIR)" FORCE)
+  endif()
+  set(EDGETRACK_LIBDIR_CHOSEN ON CACHE INTERNAL "CMAKE_INSTALL_LIBDIR was chosen once")
+endif()
+include(GNUInstallDirs)
+
 foreach(module common capture sim_source tracker transport fusion calibration pipeline testbed apps fuser examples python)
   add_subdirectory(${module})
 endforeach()

@@ -16,6 +16,7 @@ pkgs=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libturbojpeg0-dev libsystemd-dev
   systemd dpkg-dev libjchart2d-java
+  help2man lintian  # the man pages (built from --help); tests/deploy: the packages checked
   xvfb default-jre python3-pil  # tests/deploy: lcm-spy (Swing: the non-headless JRE) under Xvfb
   libceres-dev  # calibration/: the joint extrinsics least-squares
   libcli11-dev libtoml11-dev libspdlog-dev libfmt-dev libeigen3-dev nlohmann-json3-dev

@@ -26,9 +26,13 @@ add_custom_target(edgetrack_lcm_cpp DEPENDS ${lcm_cpp_headers})
 # Header-only target for the generated types: include as "edgetrack/lcmt_pose.hpp". SYSTEM because
 # lcm-gen's code does not pass -Wshadow/-Wextra; the dependency makes every consumer wait for it.
 add_library(edgetrack_lcmtypes INTERFACE)
-target_include_directories(edgetrack_lcmtypes SYSTEM INTERFACE ${lcm_gen_dir})
+target_include_directories(edgetrack_lcmtypes SYSTEM INTERFACE $<BUILD_INTERFACE:${lcm_gen_dir}>
+                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(edgetrack_lcmtypes INTERFACE lcm::lcm)
 add_dependencies(edgetrack_lcmtypes edgetrack_lcm_cpp)
+# edgetrack::lcmtypes in the -dev package's CMake package (the headers: cmake/packaging.cmake).
+set_target_properties(edgetrack_lcmtypes PROPERTIES EXPORT_NAME lcmtypes)
+install(TARGETS edgetrack_lcmtypes EXPORT edgetrackTargets COMPONENT dev)
 
 add_library(edgetrack_transport STATIC lcm_bus.cpp publisher.cpp latency_stats.cpp decode.cpp
                                        status_names.cpp lcm_url.cpp)
