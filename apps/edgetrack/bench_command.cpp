@@ -18,6 +18,7 @@
 #include "apps/common/bench_frames.h"
 #include "apps/common/exit_codes.h"
 #include "apps/edgetrack/commands.h"
+#include "apps/edgetrack/progress.h"
 #include "capture/memory_source.h"
 #include "common/alloc_counter.h"
 #include "common/clock.h"
@@ -35,7 +36,8 @@ struct BenchOptions {
   int noisyFrames = 8;      // noisy far frames for the bounded search; 0 skips them
   double pacedSeconds = 0;  // per method, for the CPU at a camera rate; 0 skips it
   double pacedHz = 40;
-  std::string pacedUrl;  // LCM URL the paced daemon path publishes to; empty: a null bus
+  std::string pacedUrl;   // LCM URL the paced daemon path publishes to; empty: a null bus
+  bool progress = false;  // progress lines on stderr even when it is not a terminal
 };
 
 // Accepts every message and keeps nothing: the publisher's encode path without a network.
@@ -199,13 +201,20 @@ int runBench(const BenchOptions& o) {
   };
 
   std::vector<Figures> rows;
-  rows.push_back(measure("prototype", "board", board, prototype, o.seconds));
-  rows.push_back(measure("findChessboardCornersSB", "board", board, sectorBased, o.seconds));
-  rows.push_back(measure("ours, full search", "board", board, ours(false), o.seconds));
-  rows.push_back(measure("ours, tracking", "board", board, ours(true), o.seconds));
-  rows.push_back(measure("prototype", "empty", none, prototype, o.seconds));
-  rows.push_back(measure("findChessboardCornersSB", "empty", none, sectorBased, o.seconds));
-  rows.push_back(measure("ours, full search", "empty", none, ours(false), o.seconds));
+  const long steps = 7 + (o.pacedSeconds > 0 ? 2 : 0) + (o.noisyFrames > 0 ? 1 : 0);
+  ProgressLine line("bench", "measurements", steps, o.progress);
+  long stepsDone = 0;
+  const auto add = [&](Figures f) {
+    rows.push_back(std::move(f));
+    line.update(++stepsDone, (rows.back().method + ", " + rows.back().frames).c_str());
+  };
+  add(measure("prototype", "board", board, prototype, o.seconds));
+  add(measure("findChessboardCornersSB", "board", board, sectorBased, o.seconds));
+  add(measure("ours, full search", "board", board, ours(false), o.seconds));
+  add(measure("ours, tracking", "board", board, ours(true), o.seconds));
+  add(measure("prototype", "empty", none, prototype, o.seconds));
+  add(measure("findChessboardCornersSB", "empty", none, sectorBased, o.seconds));
+  add(measure("ours, full search", "empty", none, ours(false), o.seconds));
   // CPU at a camera's rate (before the noisy frames: OpenCV's searches on those cannot be
   // stopped and keep a worker busy long after): the daemon's whole frame path (dequeue, track,
   // encode, publish, requeue; Pipeline::step as edgetrackd runs it) and the prototype's method,
@@ -243,10 +252,12 @@ int runBench(const BenchOptions& o) {
     paced.push_back(runPaced(o.pacedUrl.empty() ? "daemon frame path, tracking, null bus"
                                                 : "daemon frame path, tracking, LCM",
                              o.pacedHz, o.pacedSeconds, step));
+    line.update(++stepsDone, paced.back().method.c_str());
     source->stop();
     std::size_t next = 0;
     paced.push_back(runPaced("prototype", o.pacedHz, o.pacedSeconds,
                              [&] { return prototypeSolve(board[next++ % board.size()], camera); }));
+    line.update(++stepsDone, "prototype, paced");
   }
 
   // The frames that stall OpenCV's search for minutes: the board at 0.95 m with
@@ -265,7 +276,7 @@ int runBench(const BenchOptions& o) {
       cv::add(f, noise, out, cv::noArray(), CV_8U);
       noisy.push_back(out);
     }
-    rows.push_back(measure("ours, bounded 40 ms", "noisy", noisy, ours(true, 40), o.seconds));
+    add(measure("ours, bounded 40 ms", "noisy", noisy, ours(true, 40), o.seconds));
   }
   for (Figures& f : rows) {
     if (f.frames == "noisy") continue;  // the prototype cannot be timed there
@@ -361,6 +372,8 @@ CommandRunner addBenchCommand(CLI::App& app) {
                   "LCM URL the paced frame path publishes to (empty: a null bus; use udpm only "
                   "inside tools/netns-run.sh)");
   sub->add_flag("--json", options->json, "one JSON object");
+  sub->add_flag("--progress", options->progress,
+                "progress lines on stderr every second even when it is not a terminal");
   return [options] { return runBench(*options); };
 }
 

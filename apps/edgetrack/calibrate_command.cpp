@@ -14,6 +14,7 @@
 
 #include "apps/common/exit_codes.h"
 #include "apps/edgetrack/commands.h"
+#include "apps/edgetrack/progress.h"
 #include "testbed/preset.h"
 #include "testbed/sweep_runner.h"
 #include "tracker/board.h"
@@ -40,6 +41,7 @@ struct CalibrateOptions {
   bool freeK3 = false;
   bool gridRefine = true;
   bool check = false;
+  bool progress = false;  ///< progress lines on stderr even when it is not a terminal
 };
 
 struct View {
@@ -120,7 +122,7 @@ double mappingErrorPx(const CameraModel& truth, const CameraModel& est) {
   return worst;
 }
 
-int loadImages(const std::string& dir, std::vector<View>& views) {
+int loadImages(const std::string& dir, bool progress, std::vector<View>& views) {
   std::error_code ec;
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
@@ -135,6 +137,7 @@ int loadImages(const std::string& dir, std::vector<View>& views) {
     return kExitDataError;
   }
   std::sort(files.begin(), files.end());
+  ProgressLine line("calibrate", "images loaded", static_cast<long>(files.size()), progress);
   for (const auto& f : files) {
     View v;
     v.name = f.filename().string();
@@ -152,6 +155,7 @@ int loadImages(const std::string& dir, std::vector<View>& views) {
       return kExitDataError;
     }
     views.push_back(std::move(v));
+    line.update(static_cast<long>(views.size()));
   }
   if (views.empty()) {
     std::fprintf(stderr, "edgetrack calibrate: %s holds no images (png, jpg, bmp, pgm)\n",
@@ -179,7 +183,7 @@ int runCalibrate(const CalibrateOptions& o) {
       std::fprintf(stderr, "edgetrack calibrate: --board: %s\n", error.c_str());
       return kExitUsage;
     }
-    if (const int rc = loadImages(o.imagesDir, views); rc != kExitOk) return rc;
+    if (const int rc = loadImages(o.imagesDir, o.progress, views); rc != kExitOk) return rc;
   } else {
     auto preset =
         o.preset.empty() ? loadPresetFile(o.presetFile, &error) : builtinPreset(o.preset, &error);
@@ -199,7 +203,9 @@ int runCalibrate(const CalibrateOptions& o) {
     board = worker->board();
     truth = worker->camera();
     const CameraModel& c = *truth;
-    for (const Sample& s : expandPreset(*preset, c, *board)) {
+    const std::vector<Sample> samples = expandPreset(*preset, c, *board);
+    ProgressLine line("calibrate", "views rendered", static_cast<long>(samples.size()), o.progress);
+    for (const Sample& s : samples) {
       if (worker->render(s) != 0) {
         std::fprintf(stderr, "edgetrack calibrate: rendering view %u failed: %s\n", s.index,
                      worker->lastError());
@@ -210,6 +216,7 @@ int runCalibrate(const CalibrateOptions& o) {
       v.gray =
           cv::Mat(c.height, c.width, CV_8UC1, const_cast<uint8_t*>(worker->image().data())).clone();
       views.push_back(std::move(v));
+      line.update(static_cast<long>(views.size()));
     }
   }
   if (!o.saveImagesDir.empty()) {
@@ -226,7 +233,11 @@ int runCalibrate(const CalibrateOptions& o) {
   const cv::Size pattern(board->innerCornersX, board->innerCornersY);
   const cv::Size size = views.front().gray.size();
   int found = 0;
+  ProgressLine searched("calibrate", "views searched for the board",
+                        static_cast<long>(views.size()), o.progress);
+  long done = 0;
   for (View& v : views) {
+    searched.update(done++);
     v.found = cv::findChessboardCorners(
         v.gray, pattern, v.corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
     if (!v.found) continue;
@@ -244,6 +255,7 @@ int runCalibrate(const CalibrateOptions& o) {
     cv::cornerSubPix(v.gray, v.corners, cv::Size(half, half), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-4));
   }
+  searched.update(done);
   std::printf("%d of %zu views show the board (%dx%d inner corners)\n", found, views.size(),
               pattern.width, pattern.height);
   if (found == 0) {
@@ -402,6 +414,8 @@ CommandRunner addCalibrateCommand(CLI::App& app) {
                 "use cornerSubPix corners only (default: refine by fitting the grid lines)");
   sub->add_flag("--check", o->check,
                 "preset views: exit 1 unless the calibration meets the test bed's targets");
+  sub->add_flag("--progress", o->progress,
+                "progress lines on stderr every second even when it is not a terminal");
   return [o] { return runCalibrate(*o); };
 }
 

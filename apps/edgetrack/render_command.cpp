@@ -14,6 +14,7 @@
 #include "apps/common/exit_codes.h"
 #include "apps/common/setup.h"
 #include "apps/edgetrack/commands.h"
+#include "apps/edgetrack/progress.h"
 #include "tracker/camera_file.h"
 
 namespace edgetrack {
@@ -23,6 +24,7 @@ struct RenderOptions {
   std::string configPath;
   std::string outDir;
   long count = 1;
+  bool progress = false;  // progress lines on stderr even when it is not a terminal
 };
 
 constexpr const char* kDefaultConfig = R"(
@@ -65,6 +67,7 @@ int runRender(const RenderOptions& o) {
                  std::strerror(-rc));
     return kExitRuntime;
   }
+  ProgressLine line("render", "frames written", o.count, o.progress);
   for (long i = 0; i < o.count; ++i) {
     FrameView view;
     const int rc = source.dequeue(view, 10000);
@@ -93,6 +96,7 @@ int runRender(const RenderOptions& o) {
     truthFile
         << nlohmann::json{{"image", name}, {"sequence", view.sequence}, {"targets", targets}}.dump()
         << '\n';
+    line.update(i + 1);
   }
   source.stop();
   truthFile.close();
@@ -117,6 +121,8 @@ CommandRunner addRenderCommand(CLI::App& app) {
   sub->add_option("-n,--count", options->count, "frames")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sub->add_flag("--progress", options->progress,
+                "progress lines on stderr every second even when it is not a terminal");
   return [options] { return runRender(*options); };
 }
 

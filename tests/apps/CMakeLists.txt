@@ -19,7 +19,8 @@ set_tests_properties(apps_allocation_test PROPERTIES LABELS "apps" TIMEOUT 300)
 set(tools_env "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edgetrack>;"
               "NETNS_RUN=${PROJECT_SOURCE_DIR}/tools/netns-run.sh;"
               "TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
-foreach(script cli_errors_test pose_cli_test daemon_lcm_test tags_cli_test monitor_cli_test)
+foreach(script cli_errors_test pose_cli_test daemon_lcm_test tags_cli_test monitor_cli_test
+               progress_cli_test)
   add_test(NAME apps_${script} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
   set_tests_properties(apps_${script} PROPERTIES ENVIRONMENT "${tools_env}" LABELS "apps;e2e"
                                                  TIMEOUT 300)
