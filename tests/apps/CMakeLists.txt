@@ -21,7 +21,7 @@ set(tools_env "EDGETRACKD=$<TARGET_FILE:edgetrackd>;EDGETRACK=$<TARGET_FILE:edge
               "TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;PYTHONPATH=${PROJECT_BINARY_DIR}/python;"
               "PYTHONDONTWRITEBYTECODE=1")
 foreach(script cli_errors_test pose_cli_test daemon_lcm_test tags_cli_test monitor_cli_test
-               monitor_lcm_test log2csv_test annotate_cli_test)
+               monitor_lcm_test log2csv_test annotate_cli_test progress_cli_test)
   add_test(NAME apps_${script} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
   set_tests_properties(apps_${script} PROPERTIES ENVIRONMENT "${tools_env}" LABELS "apps;e2e"
                                                  TIMEOUT 300)
