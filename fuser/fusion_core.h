@@ -30,6 +30,12 @@ struct FuserCameraCounters {
   int64_t tooLate = 0;        ///< older than the filter's history: dropped
   int64_t invalid = 0;        ///< refused by the filter (non-finite, bad covariance)
   int64_t noClock = 0;        ///< dropped: no valid clock estimate for the camera (yet)
+  /// Dropped before anything else: farther than kMaxPoseRangeM from the camera.
+  int64_t implausible = 0;
+  /// Dropped before anything else: sequence not above the camera's last for the target (a
+  /// second publisher with this camera id, or a replay); a restart after camera_timeout_s of
+  /// silence is not counted.
+  int64_t sequenceBackwards = 0;
 };
 
 /// One fuser: routes each edge message to its camera, puts it on the master's clock with the
@@ -46,6 +52,9 @@ struct FuserCameraCounters {
 /// thread (the daemon's loop) makes every call.
 class FusionCore {
  public:
+  /// Poses farther than this from their camera are refused as implausible.
+  static constexpr double kMaxPoseRangeM = 100.0;
+
   /// @p config must have come from parseFuserConfig (valid). @p bus is borrowed and must outlive
   /// the core.
   FusionCore(const FuserConfig& config, MessageBus& bus);
@@ -79,7 +88,11 @@ class FusionCore {
   int targetCount() const { return targetCount_; }
   /// The filter of target @p targetId, or nullptr if it was never seen.
   const PoseFilter* targetFilter(int32_t targetId) const;
-  int64_t malformedCount() const { return malformed_; }
+  /// Messages that failed to decode, and datagrams the receiver refused (setTransportMalformed).
+  int64_t malformedCount() const { return malformed_ + transportMalformed_; }
+  /// The receiver's count of datagrams it refused before any message reached onMessage (not
+  /// LCM packets, fragments out of bounds), included in malformedCount and the status.
+  void setTransportMalformed(int64_t count) { transportMalformed_ = count; }
   int64_t unknownCameraCount() const { return unknownCamera_; }
   int64_t targetOverflowCount() const { return targetOverflow_; }
   int64_t publishFailureCount() const { return publishFailures_; }
@@ -96,6 +109,7 @@ class FusionCore {
   struct InputChannel;
 
   void onPose(Camera& cam, int64_t masterUtime);
+  bool admitPose(Camera& cam, int64_t masterUtime);
   void onStatus(Camera& cam, int64_t masterUtime);
   Camera* findCamera(const InputChannel& in, int32_t cameraId);
   Target* findOrAddTarget(int32_t targetId);
@@ -133,6 +147,7 @@ class FusionCore {
   int64_t lastStatusUtime_ = 0;
 
   int64_t malformed_ = 0;
+  int64_t transportMalformed_ = 0;
   int64_t unknownCamera_ = 0;
   int64_t targetOverflow_ = 0;
   int64_t publishFailures_ = 0;
