@@ -2,6 +2,7 @@
 // Reads and writes camera intrinsics in the YAML layouts of OpenCV's calibration and of ROS.
 #include "tracker/camera_file.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -331,6 +332,12 @@ std::optional<CameraModel> parseCameraFile(std::string text, const std::string& 
   if (text.size() > kMaxCameraFileBytes) {
     setError(error, fmt::format("{}: {} bytes, more than the {} bytes allowed", path, text.size(),
                                 kMaxCameraFileBytes));
+    return std::nullopt;
+  }
+  // FileStorage parses C strings: with a NUL inside, its XML parser read through a null pointer.
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+    setError(error, fmt::format("{}:{}: a NUL byte: not a text file", path,
+                                1 + std::count(text.begin(), text.begin() + nul, '\n')));
     return std::nullopt;
   }
   const std::size_t first = text.find_first_not_of(" \t\r\n");

@@ -169,6 +169,16 @@ TEST(CameraFileParseTest, AStandardExceptionFromFileStorageIsARefusal) {
   EXPECT_NE(error.find("odd.yaml"), std::string::npos) << error;
 }
 
+// OpenCV's XML parser read through a null pointer on text with NUL bytes (found by fuzzing).
+TEST(CameraFileParseTest, ANulByteIsRefusedBeforeFileStorage) {
+  const std::string text("<?xml version=\0\0\0\0\0\x01\x01\n<opencv_storage>\n", 39);
+  std::string error;
+  EXPECT_FALSE(parseCameraFile(text, "nul.xml", &error).has_value());
+  EXPECT_EQ(error, "nul.xml:1: a NUL byte: not a text file");
+  EXPECT_FALSE(parseCameraFile(std::string("a: 1\nb: \0\n", 10), "nul.yaml", &error));
+  EXPECT_EQ(error, "nul.yaml:2: a NUL byte: not a text file");
+}
+
 TEST_F(CameraFileTest, RoundTripsThroughSave) {
   CameraModel model = CameraModel::fromVerticalFov(1920, 1080, 60.0);
   model.fx += 1.25;
