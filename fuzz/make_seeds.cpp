@@ -92,8 +92,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path source = argv[1], out = argv[2];
-  for (const char* t : {"daemon_config", "tag_layout", "camera_file", "mjpeg", "lcm_decode",
-                        "preset", "fuser_config", "tracker_checkerboard", "tracker_apriltag"}) {
+  for (const char* t :
+       {"daemon_config", "tag_layout", "camera_file", "mjpeg", "lcm_decode", "preset",
+        "fuser_config", "udpm", "tracker_checkerboard", "tracker_apriltag"}) {
     fs::create_directories(out / t);
   }
 
@@ -136,6 +137,61 @@ int main(int argc, char** argv) {
   writeMessage(out / "lcm_decode/truth", test::sampleTruth());
   writeMessage(out / "lcm_decode/fused_target", test::sampleFusedTarget());
   writeMessage(out / "lcm_decode/fusion_status", test::sampleFusionStatus());
+
+  // udpm datagrams: a whole pose in one short message (LC02), then split in two fragments (LC03).
+  {
+    const lcmt_pose pose = test::samplePose();
+    std::vector<uint8_t> payload(static_cast<std::size_t>(pose.getEncodedSize()));
+    pose.encode(payload.data(), 0, static_cast<int>(payload.size()));
+    const std::string channel = "EDGETRACK_POSE";
+    const auto be32 = [](std::vector<uint8_t>& v, uint32_t x) {
+      for (int s = 24; s >= 0; s -= 8) v.push_back(static_cast<uint8_t>(x >> s));
+    };
+    const auto datagram = [](std::vector<uint8_t>& in, const std::vector<uint8_t>& d) {
+      in.push_back(static_cast<uint8_t>(d.size() & 0xff));
+      in.push_back(static_cast<uint8_t>(d.size() >> 8));
+      in.push_back(0);
+      in.insert(in.end(), d.begin(), d.end());
+    };
+    std::vector<uint8_t> shortMessage;
+    be32(shortMessage, 0x4c433032);  // "LC02"
+    be32(shortMessage, 1);
+    shortMessage.insert(shortMessage.end(), channel.begin(), channel.end());
+    shortMessage.push_back(0);
+    shortMessage.insert(shortMessage.end(), payload.begin(), payload.end());
+    std::vector<uint8_t> in;
+    datagram(in, shortMessage);
+    write(out / "udpm/short", in);
+
+    // LC03: magic, sequence, total size, fragment offset, fragment number, count; the first
+    // fragment carries the channel.
+    const std::size_t half = payload.size() / 2;
+    std::vector<uint8_t> first, second;
+    be32(first, 0x4c433033);
+    be32(first, 2);
+    be32(first, static_cast<uint32_t>(payload.size()));
+    be32(first, 0);
+    first.push_back(0);
+    first.push_back(0);
+    first.push_back(0);
+    first.push_back(2);
+    first.insert(first.end(), channel.begin(), channel.end());
+    first.push_back(0);
+    first.insert(first.end(), payload.begin(), payload.begin() + half);
+    be32(second, 0x4c433033);
+    be32(second, 2);
+    be32(second, static_cast<uint32_t>(payload.size()));
+    be32(second, static_cast<uint32_t>(half));
+    second.push_back(0);
+    second.push_back(1);
+    second.push_back(0);
+    second.push_back(2);
+    second.insert(second.end(), payload.begin() + half, payload.end());
+    in.clear();
+    datagram(in, first);
+    datagram(in, second);
+    write(out / "udpm/fragments", in);
+  }
 
   // JPEGs: gray, 4:2:0 and 4:4:4 colour.
   write(out / "mjpeg/gray", jpegInput(64, 48, TJSAMP_GRAY, TJPF_GRAY));

@@ -31,7 +31,7 @@ if [ "${1:-}" = --seeds ]; then
   cmake --build "$build" -j"$(nproc)" --target fuzz_all
   exec ctest --test-dir "$build" -L '^fuzz$' --output-on-failure
 fi
-all=(daemon_config tag_layout camera_file mjpeg lcm_decode preset fuser_config
+all=(daemon_config tag_layout camera_file mjpeg lcm_decode udpm preset fuser_config
   tracker_checkerboard tracker_apriltag)
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=("${all[@]}")
