@@ -109,6 +109,12 @@ std::string scanYaml(const std::string& text) {
       return fmt::format("{}: indented or nested more than {} columns deep", line, kMaxIndent);
     }
     const std::size_t lineEnd = std::min(text.find('\n', lineStart), text.size());
+    // "---" starts a document at the start of a line; FileStorage's YAML parser loops for ever on
+    // one inside a line after an indented key (" c:l\no---s\n."). Calibration files have none.
+    if (std::string_view(text.data() + lineStart, lineEnd - lineStart).find("---", 1) !=
+        std::string_view::npos) {
+      return fmt::format("{}: \"---\" inside a line", line);
+    }
     if (depth == 0 && i == lineStart && i < lineEnd &&
         std::strchr("#%.[{\"'\r", text[i]) == nullptr) {
       const std::string_view rest(text.data() + i, lineEnd - i);

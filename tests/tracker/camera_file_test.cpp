@@ -179,6 +179,18 @@ TEST(CameraFileParseTest, ANulByteIsRefusedBeforeFileStorage) {
   EXPECT_EQ(error, "nul.yaml:2: a NUL byte: not a text file");
 }
 
+// OpenCV's YAML parser looped for ever on "---" inside a line after an indented key (found by
+// fuzzing): refused before FileStorage sees it. A document start stays allowed.
+TEST(CameraFileParseTest, DashesInsideALineAreRefusedBeforeFileStorage) {
+  std::string error;
+  EXPECT_FALSE(parseCameraFile("%YAML:1.0\n c:l\no---s\n.", "dashes.yaml", &error).has_value());
+  EXPECT_EQ(error, "dashes.yaml:3: \"---\" inside a line");
+  EXPECT_FALSE(parseCameraFile("%\n c:l\no---s\n.", "dashes.yaml", &error).has_value());
+  EXPECT_NE(error.find("inside a line"), std::string::npos) << error;
+  EXPECT_FALSE(parseCameraFile("%YAML:1.0\n---\nimage_width: 640\n", "doc.yaml", &error));
+  EXPECT_EQ(error.find("inside a line"), std::string::npos) << error;
+}
+
 TEST_F(CameraFileTest, RoundTripsThroughSave) {
   CameraModel model = CameraModel::fromVerticalFov(1920, 1080, 60.0);
   model.fx += 1.25;
