@@ -26,11 +26,15 @@ struct Normal {
 };
 
 // Accumulates J^T J, J^T r and the cost at (r, t). Parameters: (w, dt), with
-// p' = Exp(w) R P + t + dt, so dp'/dw = -[R P]x and dp'/dt = I.
+// p' = Exp(w) R P + t + dt, so dp'/dw = -[R P]x and dp'/dt = I. Written out per entry: each
+// point's two Jacobian rows have zeros in known places and J^T J is symmetric, so only its upper
+// triangle is summed (a third of the refinement's cost was Eigen's general 6 x 6 product).
 Normal accumulate(const Eigen::Vector3d* points, const Eigen::Vector2d* observed, std::size_t n,
                   double fx, double fy, const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
                   bool withJacobian) {
   Normal out;
+  double h[21] = {};  // upper triangle of J^T J, row by row
+  double g[6] = {};
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Vector3d rp = r * points[k];
     const Eigen::Vector3d p = rp + t;
@@ -39,20 +43,31 @@ Normal accumulate(const Eigen::Vector3d* points, const Eigen::Vector2d* observed
       return out;
     }
     const double iz = 1.0 / p.z();
-    const double ex = fx * (p.x() * iz - observed[k].x());
-    const double ey = fy * (p.y() * iz - observed[k].y());
+    const double u = p.x() * iz;
+    const double v = p.y() * iz;
+    const double ex = fx * (u - observed[k].x());
+    const double ey = fy * (v - observed[k].y());
     out.cost += ex * ex + ey * ey;
     if (!withJacobian) continue;
-    Eigen::Matrix<double, 2, 3> dproj;
-    dproj << fx * iz, 0, -fx * p.x() * iz * iz, 0, fy * iz, -fy * p.y() * iz * iz;
-    Eigen::Matrix3d skew;
-    skew << 0, -rp.z(), rp.y(), rp.z(), 0, -rp.x(), -rp.y(), rp.x(), 0;
-    Eigen::Matrix<double, 2, 6> j;
-    j.leftCols<3>() = -dproj * skew;  // rotation
-    j.rightCols<3>() = dproj;         // translation
-    const Eigen::Vector2d e(ex, ey);
-    out.h.noalias() += j.transpose() * j;
-    out.g.noalias() += j.transpose() * e;
+    // d(u, v)/dp = iz [[1, 0, -u], [0, 1, -v]], scaled by fx and fy; the rotation columns are
+    // -d(u, v)/dp [R P]x.
+    const double ax = fx * iz, ay = fy * iz;
+    const double x = rp.x(), y = rp.y(), z = rp.z();
+    const double a[6] = {-ax * u * y, ax * (z + u * x), -ax * y, ax, 0.0, -ax * u};
+    const double b[6] = {-ay * (z + v * y), ay * v * x, ay * x, 0.0, ay, -ay * v};
+    int e = 0;
+    for (int i = 0; i < 6; ++i) {
+      for (int j = i; j < 6; ++j) h[e++] += a[i] * a[j] + b[i] * b[j];
+      g[i] += a[i] * ex + b[i] * ey;
+    }
+  }
+  int e = 0;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = i; j < 6; ++j) {
+      out.h(i, j) = h[e];
+      out.h(j, i) = h[e++];
+    }
+    out.g(i) = g[i];
   }
   return out;
 }
