@@ -139,7 +139,7 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
   const int blocks = (cols + kScanBlock - 1) / kScanBlock;
   const auto stride = static_cast<std::size_t>(blocks) * kScanBlock;
   responseRows_.assign(3 * stride, 0);
-  blockMax_.assign(3 * static_cast<std::size_t>(blocks), 0);
+  blockMax_.assign(static_cast<std::size_t>(blocks), 0);
   junctions_.clear();
   int threshold = static_cast<int>(std::ceil(options_.minResponse * kResponseScale));
   const auto capacity = 2 * static_cast<std::size_t>(options_.maxJunctions);
@@ -155,14 +155,7 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
       const int dyy = a[x] + c[x] - 2 * b[x];
       const int dxy = a[x - 1] + c[x + 1] - a[x + 1] - c[x - 1];
       out[x] = dxy * dxy - kResponseScale * dxx * dyy;
-    }
-    int32_t* blockMax = blockMax_.data() + static_cast<std::size_t>(y % 3) * blocks;
-    for (int n = 0; n < blocks; ++n) {
-      const int32_t* block = out + static_cast<std::size_t>(n) * kScanBlock;
-      int32_t m = block[0];
-      for (int k = 1; k < kScanBlock; ++k) m = std::max(m, block[k]);
-      blockMax[n] = m;
-      most = std::max(most, m);
+      most = std::max(most, out[x]);
     }
     rowMax[y % 3] = most;
   };
@@ -175,7 +168,13 @@ bool CheckerboardDetector::findJunctions(const cv::Mat& image, const SearchStop&
     const int32_t* mid = responseRows_.data() + static_cast<std::size_t>(y % 3) * stride;
     const int32_t* down = responseRows_.data() + static_cast<std::size_t>((y + 1) % 3) * stride;
     if (rowMax[y % 3] < threshold) continue;  // most rows of most frames: nothing to look at
-    const int32_t* midBlockMax = blockMax_.data() + static_cast<std::size_t>(y % 3) * blocks;
+    int32_t* midBlockMax = blockMax_.data();
+    for (int n = 0; n < blocks; ++n) {
+      const int32_t* block = mid + static_cast<std::size_t>(n) * kScanBlock;
+      int32_t m = block[0];
+      for (int k = 1; k < kScanBlock; ++k) m = std::max(m, block[k]);
+      midBlockMax[n] = m;
+    }
     for (int x = 2; x < cols - 2; ++x) {
       if (x % kScanBlock == 0 && midBlockMax[x / kScanBlock] < threshold) {
         x += kScanBlock - 1;  // the whole block is under the threshold

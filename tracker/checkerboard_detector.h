@@ -121,7 +121,7 @@ class CheckerboardDetector {
   cv::Mat blurred_;  // the pass's image under the 3 x 3 binomial
   std::vector<uint16_t> columnSums_;
   std::vector<int32_t> responseRows_;  // three rows of the response, a ring
-  std::vector<int32_t> blockMax_;      // the maximum of each kScanBlock pixels of those rows
+  std::vector<int32_t> blockMax_;      // the maximum of each kScanBlock pixels of the row scanned
   std::vector<Junction> junctions_;
   std::vector<int> binStart_;  // junctions by cell of a coarse grid over the image
   std::vector<int> binOrder_;
