@@ -77,6 +77,11 @@ std::string scanXml(const std::string& text) {
       inTag = true;
       if (i + 1 < text.size()) {
         const char next = text[i + 1];
+        if (next == '?' && i != text.find_first_not_of(" \t\r\n")) {
+          // Only the declaration: FileStorage's XML parser read through a null pointer on an
+          // unterminated "<?xml a=" further in.
+          return fmt::format("{}: \"<?\" other than the XML declaration", line);
+        }
         if (next == '/') {
           --depth;
         } else if (next != '?' && next != '!' && ++depth > kMaxFlowNesting) {

@@ -191,6 +191,18 @@ TEST(CameraFileParseTest, DashesInsideALineAreRefusedBeforeFileStorage) {
   EXPECT_EQ(error.find("inside a line"), std::string::npos) << error;
 }
 
+// OpenCV's XML parser read through a null pointer on an unterminated processing instruction
+// inside an element (found by fuzzing): only the declaration may be one.
+TEST(CameraFileParseTest, OnlyTheXmlDeclarationIsAProcessingInstruction) {
+  std::string error;
+  const std::string head = "<?xml version=\"1.0\"?>\n<opencv_storage>\n";
+  EXPECT_FALSE(parseCameraFile(head + "<image_width>6<?xml version4=", "pi.xml", &error));
+  EXPECT_EQ(error, "pi.xml:3: \"<?\" other than the XML declaration");
+  EXPECT_FALSE(
+      parseCameraFile(head + "<image_width>6</image_width></opencv_storage>\n", "ok.xml", &error));
+  EXPECT_EQ(error.find("declaration"), std::string::npos) << error;
+}
+
 TEST_F(CameraFileTest, RoundTripsThroughSave) {
   CameraModel model = CameraModel::fromVerticalFov(1920, 1080, 60.0);
   model.fx += 1.25;
