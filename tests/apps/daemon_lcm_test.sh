@@ -9,24 +9,7 @@ if [ "${EDGETRACK_NETNS:-}" != 1 ]; then
   exec bash "$NETNS_RUN" bash "$0" "$@"
 fi
 
-cat >"$tmp/daemon.toml" <<'TOML'
-[daemon]
-status_period_s = 0.5
-[source]
-kind = "sim"
-[source.sim]
-fps = 15
-motion = "scripted"
-distance_m = 0.3
-depth_amplitude_m = 0.0
-max_tilt_deg = 28
-max_roll_deg = 90
-period_s = 4
-[[target]]
-id = 7
-[lcm]
-url = "udpm://239.255.76.67:7667?ttl=0"
-TOML
+cp "$(dirname "$0")/sim-board-daemon.toml" "$tmp/daemon.toml"
 
 # run_pair CONFIG MONITOR-ARGS...: starts the daemon, runs the monitor to completion, stops the
 # daemon with SIGTERM; leaves the monitor's exit in $monitor_rc and the daemon's in $daemon_rc.

@@ -14,24 +14,7 @@ PYTHON=${PYTHON:-python3}
 export PYTHONDONTWRITEBYTECODE=1
 export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0"
 
-cat >"$tmp/daemon.toml" <<'TOML'
-[daemon]
-status_period_s = 0.5
-[source]
-kind = "sim"
-[source.sim]
-fps = 15
-motion = "scripted"
-distance_m = 0.3
-depth_amplitude_m = 0.0
-max_tilt_deg = 28
-max_roll_deg = 90
-period_s = 4
-[[target]]
-id = 7
-[lcm]
-url = "udpm://239.255.76.67:7667?ttl=0"
-TOML
+cp "$(dirname "$0")/../apps/sim-board-daemon.toml" "$tmp/daemon.toml"
 
 "$EDGETRACKD" --config "$tmp/daemon.toml" 2>"$tmp/daemon.err" &
 daemon=$!
