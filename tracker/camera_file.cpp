@@ -120,6 +120,9 @@ std::string scanYaml(const std::string& text) {
         std::string_view::npos) {
       return fmt::format("{}: \"---\" inside a line", line);
     }
+    // An empty key (a line whose first character after its indentation is ':'): FileStorage's
+    // YAML parser loops for ever on one after an indented first key (" i:zl6\n:-2\n-2\n").
+    if (i < lineEnd && text[i] == ':') return fmt::format("{}: a ':' with no key before it", line);
     if (depth == 0 && i == lineStart && i < lineEnd &&
         std::strchr("#%.[{\"'\r", text[i]) == nullptr) {
       const std::string_view rest(text.data() + i, lineEnd - i);

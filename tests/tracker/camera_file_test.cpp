@@ -191,6 +191,16 @@ TEST(CameraFileParseTest, DashesInsideALineAreRefusedBeforeFileStorage) {
   EXPECT_EQ(error.find("inside a line"), std::string::npos) << error;
 }
 
+// OpenCV's YAML parser looped for ever on an empty key after an indented first key (found by
+// fuzzing).
+TEST(CameraFileParseTest, AnEmptyKeyIsRefusedBeforeFileStorage) {
+  std::string error;
+  for (const char* text : {" i:zl6\n:-2\n-2\n]", " i:zl6\n:x\n-2\n", "a: 1\n  : 2\n"}) {
+    EXPECT_FALSE(parseCameraFile(text, "empty.yaml", &error).has_value()) << text;
+    EXPECT_NE(error.find("no key before it"), std::string::npos) << text << ": " << error;
+  }
+}
+
 // OpenCV's XML parser read through a null pointer on an unterminated processing instruction
 // inside an element (found by fuzzing): only the declaration may be one.
 TEST(CameraFileParseTest, OnlyTheXmlDeclarationIsAProcessingInstruction) {
