@@ -5,7 +5,7 @@ add_library(edgetrack_tracker STATIC camera_file.cpp board.cpp target_tracker.cp
                                      checkerboard_detector.cpp checkerboard_tracker.cpp tracker.cpp apriltag_family.cpp
                                      apriltag_detector.cpp apriltag_refine.cpp apriltag_pose.cpp
                                      apriltag_tracker.cpp tag_bundle_tracker.cpp
-                                     tag_target.cpp background_search.cpp apriltag_table.cpp)
+                                     tag_target.cpp background_search.cpp apriltag_table.cpp pose_history.cpp)
 target_include_directories(edgetrack_tracker PUBLIC ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(edgetrack_tracker PUBLIC ${OpenCV_LIBS} PkgConfig::APRILTAG edgetrack_capture edgetrack_common)
 # The detector's per-pixel loops (blur, saddle response, maxima) vectorise at -O3; GCC 12's -O2

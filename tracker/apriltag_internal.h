@@ -19,6 +19,7 @@
 #include "tracker/apriltag.h"
 #include "tracker/apriltag_family.h"
 #include "tracker/background_search.h"
+#include "tracker/pose_history.h"
 #include "tracker/target_tracker.h"
 
 struct apriltag_detector;
@@ -170,11 +171,10 @@ class TagTargetBase : public TargetTracker {
 
   std::shared_ptr<AprilTagDetector> detector_;
   AprilTagDetector::Impl& impl_;
-  bool tracking_ = false;
-  bool havePrevious_ = false;
-  Pose lastPose_;
-  Pose previousPose_;
-  int priorAge_ = kNoPrior;  ///< frames since lastPose_ was found
+  /// The poses of the last consecutive frames the target was found in; last() stays after a
+  /// loss, as the prior of a late detection.
+  PoseHistory history_;
+  int priorAge_ = kNoPrior;  ///< frames since history_.last() was found
 
  private:
   void clear(TargetObservation& out) const;
@@ -232,9 +232,6 @@ bool refineAndVerifyTag(const cv::Mat& gray, const CameraModel& camera,
 /// One corner of `predicted` is within `marginPx` of the border (or outside the image).
 bool nearImageBorder(const std::array<Eigen::Vector2d, 4>& corners, int width, int height,
                      double marginPx);
-
-/// Constant-velocity prediction one frame ahead from the last two poses.
-Pose predictPose(const Pose& last, const Pose* previous);
 
 /// A start for the other planar solution of a plane seen at `pose`: the plane's normal (in the
 /// target frame, through `centreTarget`) reflected about the line of sight to its centre, so

@@ -622,12 +622,6 @@ bool nearImageBorder(const std::array<Eigen::Vector2d, 4>& corners, int width, i
   return false;
 }
 
-Pose predictPose(const Pose& last, const Pose* previous) {
-  if (previous == nullptr) return last;
-  // Constant velocity, one frame ahead: T_next = T_last * (T_previous^-1 * T_last).
-  return Pose::fromIsometry(last.isometry() * (previous->isometry().inverse() * last.isometry()));
-}
-
 Pose mirroredPlanarPose(const Pose& pose, const Eigen::Vector3d& centreTarget,
                         const Eigen::Vector3d& normalTarget) {
   const Eigen::Matrix3d r = pose.orientation.toRotationMatrix();

@@ -37,7 +37,7 @@ class AprilTagTracker final : public TagTargetBase {
 
 bool AprilTagTracker::track(const cv::Mat& gray, const CameraModel& camera,
                             TargetObservation& out) {
-  const Pose predicted = predictPose(lastPose_, havePrevious_ ? &previousPose_ : nullptr);
+  const Pose predicted = history_.predict();
   std::array<Eigen::Vector2d, 4> corners;
   if (!projectTagCorners(camera, predicted, points_, corners)) return false;
   std::array<Eigen::Vector2d, 4> refined;
@@ -81,7 +81,7 @@ bool AprilTagTracker::acquire(const cv::Mat& gray, const CameraModel& camera,
 bool AprilTagTracker::finish(const CameraModel& camera,
                              const std::array<Eigen::Vector2d, 4>& corners, const Pose* warm,
                              const TagCornerCovariance* covariance, TargetObservation& out) {
-  const Pose* prior = priorAge_ <= kMaxPriorAge ? &lastPose_ : nullptr;
+  const Pose* prior = priorAge_ <= kMaxPriorAge ? &history_.last() : nullptr;
   if (warm != nullptr) prior = warm;
   if (!solveSquarePose(camera, corners, points_, sizeM_, impl_.options, warm, prior, out))
     return false;

@@ -381,7 +381,7 @@ void CheckerboardTracker::process(const cv::Mat& gray, const CameraModel& camera
   out.kind = TargetKind::kCheckerboard;
   try {
     bool found = false;
-    if (tracking_ && options_.trackingMode) {
+    if (!history_.empty() && options_.trackingMode) {
       found = track(gray, camera, out);
       if (found) {
         out.flags |= obsflags::kTracked;
@@ -404,13 +404,9 @@ void CheckerboardTracker::process(const cv::Mat& gray, const CameraModel& camera
     out.found = false;
   }
   if (out.found) {
-    havePrevious_ = tracking_;
-    previousPose_ = lastPose_;
-    lastPose_ = out.pose;
-    tracking_ = true;
+    history_.add(out.pose);
   } else {
-    tracking_ = false;
-    havePrevious_ = false;
+    history_.clear();
     out.flags &= ~obsflags::kFound;
     out.pose = Pose{};
     out.covarianceValid = false;
@@ -425,12 +421,7 @@ bool CheckerboardTracker::track(const cv::Mat& gray, const CameraModel& camera,
       gray.rows != camera.height) {
     return false;
   }
-  // Constant velocity, one frame ahead: T_next = T_last * (T_previous^-1 * T_last).
-  Pose predicted = lastPose_;
-  if (havePrevious_) {
-    predicted = Pose::fromIsometry(lastPose_.isometry() *
-                                   (previousPose_.isometry().inverse() * lastPose_.isometry()));
-  }
+  const Pose predicted = history_.predict();
   const Eigen::Isometry3d t = predicted.isometry();
   for (std::size_t n = 0; n < targetPoints_.size(); ++n) {
     const Eigen::Vector3d c = t * targetPoints_[n];

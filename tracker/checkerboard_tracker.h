@@ -14,6 +14,7 @@
 #include "tracker/board.h"
 #include "tracker/checkerboard_detector.h"
 #include "tracker/grid_refiner.h"
+#include "tracker/pose_history.h"
 #include "tracker/pose_solver.h"
 #include "tracker/target_tracker.h"
 
@@ -95,10 +96,7 @@ class CheckerboardTracker : public TargetTracker {
   TargetKind kind() const override { return TargetKind::kCheckerboard; }
   void process(const cv::Mat& gray, const CameraModel& camera, TargetObservation& out) override;
   /// Forgets the last pose: the next frame gets a full search.
-  void reset() override {
-    tracking_ = false;
-    havePrevious_ = false;
-  }
+  void reset() override { history_.clear(); }
 
   const BoardSpec& board() const { return board_; }
   /// The corners of the last found board in canonical order (index j * innerCornersX + i), pixels.
@@ -142,10 +140,7 @@ class CheckerboardTracker : public TargetTracker {
   GridRefiner refiner_;
   CheckerboardDetector detector_;
   // Tracking state: the last found poses, for the prediction of the next frame.
-  bool tracking_ = false;
-  bool havePrevious_ = false;
-  Pose lastPose_;
-  Pose previousPose_;
+  PoseHistory history_;
   // The asynchronous full search (searchBudgetMs > 0 only).
   std::shared_ptr<Search> search_;
   std::thread thread_;

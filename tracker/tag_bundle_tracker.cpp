@@ -111,7 +111,7 @@ bool TagBundleTracker::refineAndUse(const cv::Mat& gray, const CameraModel& came
 bool TagBundleTracker::track(const cv::Mat& gray, const CameraModel& camera,
                              TargetObservation& out) {
   usedCount_ = 0;
-  const Pose predicted = predictPose(lastPose_, havePrevious_ ? &previousPose_ : nullptr);
+  const Pose predicted = history_.predict();
   const Eigen::Isometry3d objectToCamera = predicted.isometry();
   const double minFacing = std::cos(kMaxTrackAngleDeg * std::numbers::pi / 180);
   bool missed = false;  // a face that should be visible was not tracked
@@ -235,7 +235,8 @@ bool TagBundleTracker::solveOnce(const CameraModel& camera, const Pose* warm,
       }
     }
   }
-  const Pose* prior = warm != nullptr ? warm : (priorAge_ <= kMaxPriorAge ? &lastPose_ : nullptr);
+  const Pose* prior =
+      warm != nullptr ? warm : (priorAge_ <= kMaxPriorAge ? &history_.last() : nullptr);
   return solveCandidates(camera, points_.data(), pixels_.data(), n, candidates, c, prior, options,
                          normalised_.data(), out);
 }

@@ -17,8 +17,7 @@ void TagTargetBase::beginFrame(uint64_t frameSeq) {
 }
 
 void TagTargetBase::reset() {
-  tracking_ = false;
-  havePrevious_ = false;
+  history_.clear();
   priorAge_ = kNoPrior;
 }
 
@@ -41,7 +40,7 @@ void TagTargetBase::process(const cv::Mat& gray, const CameraModel& camera,
     out.flags |= obsflags::kCalibrationMismatch;
   } else {
     try {
-      if (tracking_ && impl_.options.trackingMode) {
+      if (!history_.empty() && impl_.options.trackingMode) {
         found = track(gray, camera, out);
         if (found) {
           out.flags |= obsflags::kTracked;
@@ -61,14 +60,10 @@ void TagTargetBase::process(const cv::Mat& gray, const CameraModel& camera,
   }
   out.found = found;
   if (found) {
-    havePrevious_ = tracking_;
-    previousPose_ = lastPose_;
-    lastPose_ = out.pose;
-    tracking_ = true;
+    history_.add(out.pose);
     priorAge_ = 0;
   } else {
-    tracking_ = false;
-    havePrevious_ = false;
+    history_.clear();
     if (priorAge_ < kNoPrior) ++priorAge_;
     out.flags &= ~obsflags::kFound;
     out.pose = Pose{};

@@ -23,6 +23,8 @@ edgetrack_add_test(tracker_distortion_test SOURCES distortion_test.cpp LIBS edge
                    LABEL tracker)
 edgetrack_add_test(tracker_apriltag_table_test SOURCES apriltag_table_test.cpp
                    LIBS edgetrack_tracker LABEL tracker)
+edgetrack_add_test(tracker_pose_history_test SOURCES pose_history_test.cpp LIBS edgetrack_tracker
+                   LABEL tracker)
 edgetrack_add_test(tracker_pose_solver_test SOURCES pose_solver_test.cpp LIBS edgetrack_tracker
                    LABEL tracker)
 
