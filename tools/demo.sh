@@ -7,6 +7,8 @@
 #   DEMO_CELL=1 bash tools/demo.sh      the 3-camera cell and the fuser instead (tools/demo-cell.sh)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+# Packages: what the programs build and run with, not the test suite's (tools/install-deps.sh).
+export EDGETRACK_DEPS=${EDGETRACK_DEPS:-demo}
 if [ "${DEMO_CELL:-0}" = 1 ]; then
   exec bash "$root/tools/demo-cell.sh"
 fi

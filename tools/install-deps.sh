@@ -26,6 +26,20 @@ pkgs=(
   python3 python3-matplotlib python3-numpy
 )
 
+# EDGETRACK_DEPS=demo (tools/demo.sh): what building and running the two programs needs, without
+# the packages only the tests, the benchmarks and the deploy checks use, so a first run installs
+# less. Anything else: everything above.
+if [ "${EDGETRACK_DEPS:-all}" = demo ]; then
+  test_only=" clang-format qemu-system-x86 busybox-static cpio kmod libgtest-dev libgmock-dev \
+libbenchmark-dev help2man lintian xvfb default-jre python3-pil chromium liblcm-java \
+default-jdk-headless libjchart2d-java python3-matplotlib python3-numpy "
+  kept=()
+  for p in "${pkgs[@]}"; do
+    case "$test_only" in *" $p "*) ;; *) kept+=("$p") ;; esac
+  done
+  pkgs=("${kept[@]}")
+fi
+
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
