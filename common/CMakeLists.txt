@@ -11,3 +11,7 @@ if(EDGETRACK_SANITIZE OR EDGETRACK_TSAN OR EDGETRACK_FUZZ)
   # The sanitizer's malloc stays: the counter counts nothing (alloc_counter.cpp).
   target_compile_definitions(edgetrack_alloc_counter PRIVATE EDGETRACK_NO_ALLOC_COUNTER)
 endif()
+
+# cv::FileStorage behind the bounds and scans its parsers need (camera files, extrinsics files).
+add_library(edgetrack_file_storage STATIC file_storage.cpp)
+target_link_libraries(edgetrack_file_storage PUBLIC edgetrack_common opencv_core PRIVATE fmt::fmt)

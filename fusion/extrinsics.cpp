@@ -11,10 +11,15 @@
 #include <Eigen/Eigenvalues>
 #include <opencv2/core.hpp>
 
+#include "common/file_storage.h"
+#include "common/text_file.h"
+
 namespace edgetrack {
 namespace {
 
 constexpr double kUnitNormTolerance = 1e-6;
+// An extrinsics file is a few hundred bytes.
+constexpr std::size_t kMaxExtrinsicsFileBytes = 64 * 1024;
 
 void setError(std::string* error, std::string message) {
   if (error != nullptr) *error = std::move(message);
@@ -79,10 +84,9 @@ std::string parse(const cv::FileNode& root, Extrinsics* out) {
   if (!cov.empty() && !cov.isNone()) {
     if (!cov.isMap()) return "covariance: must be a 6x6 !!opencv-matrix";
     cv::Mat m;
-    cov >> m;
-    if (m.rows != 6 || m.cols != 6 || m.channels() != 1)
+    if (auto r = readFileStorageMatrix(cov, "covariance", 6, &m); !r.empty()) return r;
+    if (m.rows != 6 || m.cols != 6)
       return fmt::format("covariance: must be a 6x6 !!opencv-matrix, got {}x{}", m.rows, m.cols);
-    m.convertTo(m, CV_64F);
     for (int r = 0; r < 6; ++r)
       for (int c = 0; c < 6; ++c) e.covariance(r, c) = m.at<double>(r, c);
   }
@@ -137,36 +141,21 @@ PoseWithCovariance toWorld(const Extrinsics& extrinsics, const Pose& cameraFromT
 }
 
 std::optional<Extrinsics> loadExtrinsicsFile(const std::string& path, std::string* error) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    setError(error, fmt::format("{}: no such file", path));
-    return std::nullopt;
-  }
-  try {
-    cv::FileStorage fs(path, cv::FileStorage::READ);
-    if (!fs.isOpened()) {
-      setError(error, fmt::format("{}: cannot be read as YAML", path));
-      return std::nullopt;
-    }
-    if (!fs.root().isMap()) {
-      setError(error, fmt::format("{}: top level must be a mapping", path));
-      return std::nullopt;
-    }
-    Extrinsics e;
-    if (auto m = parse(fs.root(), &e); !m.empty()) {
-      setError(error, fmt::format("{}: {}", path, m));
-      return std::nullopt;
-    }
-    return e;
-  } catch (const cv::Exception& e) {
-    // FileStorage throws on syntax errors; the message carries OpenCV's line number.
+  std::string text;
+  if (!readBoundedTextFile(path, kMaxExtrinsicsFileBytes, &text, error)) return std::nullopt;
+  Extrinsics e;
+  std::string why = readFileStorageText(std::move(text), path, kMaxExtrinsicsFileBytes,
+                                        [&](const cv::FileNode& root) { return parse(root, &e); });
+  if (why.find("not a valid YAML") != std::string::npos) {
     // OpenCV's reader refuses unquoted text that starts like a number (a date): say so, as its
     // own message ("Incorrect indentation") does not.
-    setError(error, fmt::format("{}: not a valid YAML file: {} (quote text values that start "
-                                "with a digit, such as date: \"2026-12-01\")",
-                                path, e.err));
+    why += " (quote text values that start with a digit, such as date: \"2026-12-01\")";
+  }
+  if (!why.empty()) {
+    setError(error, std::move(why));
     return std::nullopt;
   }
+  return e;
 }
 
 bool saveExtrinsicsFile(const std::string& path, const Extrinsics& extrinsics, std::string* error) {

@@ -7,7 +7,8 @@ add_library(edgetrack_tracker STATIC camera_file.cpp board.cpp target_tracker.cp
                                      apriltag_tracker.cpp tag_bundle_tracker.cpp
                                      tag_target.cpp background_search.cpp apriltag_table.cpp pose_history.cpp)
 target_include_directories(edgetrack_tracker PUBLIC ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(edgetrack_tracker PUBLIC ${OpenCV_LIBS} PkgConfig::APRILTAG edgetrack_capture edgetrack_common)
+target_link_libraries(edgetrack_tracker PUBLIC ${OpenCV_LIBS} PkgConfig::APRILTAG edgetrack_capture edgetrack_common
+                      PRIVATE edgetrack_file_storage)
 # The detector's per-pixel loops (blur, saddle response, maxima) vectorise at -O3; GCC 12's -O2
 # cost model leaves them scalar, at twice the cost of a full search (docs/BENCHMARKS.md).
 set_source_files_properties(checkerboard_detector.cpp PROPERTIES COMPILE_OPTIONS -O3)

@@ -90,6 +90,19 @@ TEST_F(ExtrinsicsFileTest, UnquotedDateIsAnErrorThatSaysToQuoteIt) {
   EXPECT_NE(error.find("quote"), std::string::npos) << error;
 }
 
+// The camera files' guards hold for extrinsics files too (common/file_storage.h): a corrupt
+// matrix size is refused before OpenCV allocates it, and text its parsers loop on is refused.
+TEST_F(ExtrinsicsFileTest, CorruptInputIsRefusedBeforeFileStorageParsesIt) {
+  std::string error;
+  const std::string huge = std::string(kValidFile) +
+                           "covariance: !!opencv-matrix\n  rows: 6\n  cols: 2000000000\n  dt: d\n"
+                           "  data: [ 0 ]\n";
+  EXPECT_FALSE(loadExtrinsicsFile(write(huge), &error).has_value());
+  EXPECT_NE(error.find("rows and cols must be in 1..6"), std::string::npos) << error;
+  EXPECT_FALSE(loadExtrinsicsFile(write(" i:zl6\n:-2\n-2\n]"), &error).has_value());
+  EXPECT_NE(error.find("no key before it"), std::string::npos) << error;
+}
+
 TEST_F(ExtrinsicsFileTest, MissingFileIsAnError) {
   std::string error;
   EXPECT_FALSE(loadExtrinsicsFile((dir_ / "none.yaml").string(), &error).has_value());
