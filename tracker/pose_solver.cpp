@@ -28,7 +28,7 @@ struct Normal {
 // Accumulates J^T J, J^T r and the cost at (r, t). Parameters: (w, dt), with
 // p' = Exp(w) R P + t + dt, so dp'/dw = -[R P]x and dp'/dt = I. Written out per entry: each
 // point's two Jacobian rows have zeros in known places and J^T J is symmetric, so only its upper
-// triangle is summed (a third of the refinement's cost was Eigen's general 6 x 6 product).
+// triangle is summed.
 Normal accumulate(const Eigen::Vector3d* points, const Eigen::Vector2d* observed, std::size_t n,
                   double fx, double fy, const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
                   bool withJacobian) {
