@@ -149,8 +149,10 @@ cam2 = [int(r["exposure_utime"]) for r in rows("EDGETRACK_POSE_CAM2")]
 in_hidden = [t for t in cam2 if 3.0 <= (t * 1e-6) % 12.0 < 6.0]
 check(not in_hidden, f"camera 2 posed no frame of its hidden stretch ({len(in_hidden)} did; "
       f"{len(cam2)} poses in all)")
+# From the first tracking state on: a start that falls in the hidden stretch acquires there.
+first_tracking = min((int(r["log_utime"]) for r in fused if r["state"] == "2"), default=kill_us)
 hidden_fused = [r for r in fused if 3.2 <= (int(r["measurement_utime"]) * 1e-6) % 12.0 < 5.8
-                and int(r["log_utime"]) < kill_us]
+                and first_tracking <= int(r["log_utime"]) < kill_us]
 hidden_states = {r["state"] for r in hidden_fused}
 hidden_cams = {r["measurement_camera_id"] for r in hidden_fused}
 check(len(hidden_fused) >= 10 and hidden_states == {"2"} and "2" not in hidden_cams,
